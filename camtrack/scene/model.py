@@ -1,0 +1,412 @@
+"""The scene model: a bounded 2D workspace, its obstacles and a default tour.
+
+Every importer (``camtrack.scene/1`` JSON, GeoJSON, ROS occupancy maps, MovingAI grids,
+HouseExpo plans) produces this one model, so the planners see a single geometry model:
+polygons with holes, each tagged with what it blocks.
+
+The paper (Li & Yu 1999, section 1) notes that "the obstacles that obstruct a camera's
+geometry and its view are not necessarily the same": ``blocks`` is ``"both"`` (walls,
+machines), ``"motion"`` (glass walls, rope barriers) or ``"view"`` (curtains, banners).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+import shapely
+
+__all__ = [
+    "BLOCKS",
+    "SCENE_SCHEMA",
+    "Obstacle",
+    "Scene",
+    "SceneError",
+    "Tour",
+]
+
+SCENE_SCHEMA = "camtrack.scene/1"
+BLOCKS = ("both", "motion", "view")
+
+
+class SceneError(ValueError):
+    """A scene document or layout map that cannot be used.
+
+    Parameters
+    ----------
+    where : str
+        Where the problem is, as a path into the document, e.g.
+        ``"obstacles[3] (id 'press-1').polygon[2]"``.
+    message : str
+        What is wrong, in plain words.
+    """
+
+    def __init__(self, where: str, message: str) -> None:
+        self.where = where
+        self.message = message
+        super().__init__(f"{where}: {message}" if where else message)
+
+
+def _finite_points(raw: Any, where: str, *, min_points: int) -> np.ndarray:
+    """Parse a list of [x, y] pairs into a float (n, 2) array, checking every number."""
+    if not isinstance(raw, (list, tuple, np.ndarray)):
+        raise SceneError(where, f"expected a list of [x, y] points, got {type(raw).__name__}")
+    pts = []
+    for i, p in enumerate(raw):
+        if not isinstance(p, (list, tuple, np.ndarray)) or len(p) < 2:
+            raise SceneError(f"{where}[{i}]", "expected an [x, y] pair")
+        xy = []
+        for j, v in enumerate(p[:2]):
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+                raise SceneError(f"{where}[{i}][{j}]", f"expected a number, got {v!r}")
+            if not math.isfinite(float(v)):
+                raise SceneError(f"{where}[{i}][{j}]", f"non-finite number {v!r}")
+            xy.append(float(v))
+        pts.append(xy)
+    arr = np.asarray(pts, dtype=float).reshape(-1, 2)
+    if len(arr) < min_points:
+        raise SceneError(where, f"needs at least {min_points} points, has {len(arr)}")
+    return arr
+
+
+def _open_ring(ring: np.ndarray) -> np.ndarray:
+    """Drop a closing vertex equal to the first one."""
+    if len(ring) > 1 and np.array_equal(ring[0], ring[-1]):
+        return ring[:-1]
+    return ring
+
+
+@dataclass(frozen=True, eq=False)
+class Obstacle:
+    """One obstacle: a polygon (outer ring and optional holes) and what it blocks.
+
+    Attributes
+    ----------
+    id : str
+        Unique within the scene.
+    polygon : ndarray, shape (n, 2)
+        Outer ring, not closed (the first vertex is not repeated), n >= 3.
+    holes : tuple of ndarray, each shape (m, 2)
+        Inner rings (free space inside the obstacle).
+    blocks : {"both", "motion", "view"}
+        What the obstacle obstructs.
+    height : float or None
+        Height for the 3D view.
+    kind : str or None
+        A free label ("wall", "machine", "glass", "banner", ...) that viewers may style by.
+    """
+
+    id: str
+    polygon: np.ndarray
+    holes: tuple[np.ndarray, ...] = ()
+    blocks: str = "both"
+    height: float | None = None
+    kind: str | None = None
+
+    @property
+    def blocks_motion(self) -> bool:
+        return self.blocks in ("both", "motion")
+
+    @property
+    def blocks_view(self) -> bool:
+        return self.blocks in ("both", "view")
+
+    @cached_property
+    def geometry(self) -> shapely.Polygon:
+        """The obstacle as a shapely polygon (exact geometry)."""
+        return shapely.Polygon(self.polygon, [h for h in self.holes])
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {
+            "id": self.id,
+            "polygon": self.polygon.tolist(),
+            "holes": [h.tolist() for h in self.holes],
+            "blocks": self.blocks,
+        }
+        if self.height is not None:
+            d["height"] = self.height
+        if self.kind is not None:
+            d["kind"] = self.kind
+        return d
+
+
+@dataclass(frozen=True, eq=False)
+class Tour:
+    """A default tour: waypoints in order, and optionally a fixed guide heading.
+
+    Attributes
+    ----------
+    waypoints : ndarray, shape (k, 2)
+        k >= 2.
+    heading_deg : float or None
+        A fixed world heading for the guide (the paper's figures move the guide
+        "sidewise"); None lets the heading follow the path.
+    """
+
+    waypoints: np.ndarray
+    heading_deg: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"waypoints": self.waypoints.tolist()}
+        if self.heading_deg is not None:
+            d["heading_deg"] = self.heading_deg
+        return d
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """A workspace: bounds, obstacles and an optional default tour.
+
+    Build one with :meth:`from_dict` (which validates) or directly and call
+    :meth:`validate`.
+    """
+
+    name: str
+    bounds: tuple[float, float, float, float]
+    obstacles: tuple[Obstacle, ...] = ()
+    tour: Tour | None = None
+    units: str = "m"
+    description: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def width(self) -> float:
+        return self.bounds[2] - self.bounds[0]
+
+    @property
+    def height(self) -> float:
+        return self.bounds[3] - self.bounds[1]
+
+    @cached_property
+    def bounds_polygon(self) -> shapely.Polygon:
+        return shapely.box(*self.bounds)
+
+    @cached_property
+    def motion_obstacles(self) -> tuple[Obstacle, ...]:
+        return tuple(o for o in self.obstacles if o.blocks_motion)
+
+    @cached_property
+    def view_obstacles(self) -> tuple[Obstacle, ...]:
+        return tuple(o for o in self.obstacles if o.blocks_view)
+
+    @cached_property
+    def motion_geometry(self) -> shapely.Geometry:
+        """Union of motion-blocking obstacles, prepared for repeated queries."""
+        g = shapely.union_all([o.geometry for o in self.motion_obstacles])
+        shapely.prepare(g)
+        return g
+
+    @cached_property
+    def view_geometry(self) -> shapely.Geometry:
+        """Union of view-blocking obstacles, prepared for repeated queries."""
+        g = shapely.union_all([o.geometry for o in self.view_obstacles])
+        shapely.prepare(g)
+        return g
+
+    @cached_property
+    def any_geometry(self) -> shapely.Geometry:
+        """Union of all obstacles, prepared."""
+        g = shapely.union_all([o.geometry for o in self.obstacles])
+        shapely.prepare(g)
+        return g
+
+    # ------------------------------------------------------------------ documents
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {
+            "schema": SCENE_SCHEMA,
+            "name": self.name,
+            "units": self.units,
+            "bounds": list(self.bounds),
+            "obstacles": [o.to_dict() for o in self.obstacles],
+        }
+        if self.description:
+            d["description"] = self.description
+        if self.tour is not None:
+            d["tour"] = self.tour.to_dict()
+        d.update(self.extra)
+        return d
+
+    @cached_property
+    def sha256(self) -> str:
+        """Hash of the canonical JSON form (sorted keys, compact)."""
+        text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    @classmethod
+    def from_dict(cls, doc: Any) -> Scene:
+        """Parse and validate a ``camtrack.scene/1`` document.
+
+        Raises
+        ------
+        SceneError
+            Naming the field, obstacle or vertex at fault.
+        """
+        if not isinstance(doc, dict):
+            raise SceneError("", f"a scene document must be a JSON object, got {type(doc).__name__}")
+        schema = doc.get("schema", SCENE_SCHEMA)
+        if schema != SCENE_SCHEMA:
+            raise SceneError("schema", f"unknown schema {schema!r}, expected {SCENE_SCHEMA!r}")
+        name = doc.get("name", "untitled")
+        if not isinstance(name, str):
+            raise SceneError("name", "must be a string")
+        if "bounds" not in doc:
+            raise SceneError("bounds", "missing: give [xmin, ymin, xmax, ymax]")
+        b = doc["bounds"]
+        if not isinstance(b, (list, tuple)) or len(b) != 4:
+            raise SceneError("bounds", "must be [xmin, ymin, xmax, ymax]")
+        vals = []
+        for i, v in enumerate(b):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise SceneError(f"bounds[{i}]", f"expected a number, got {v!r}")
+            if not math.isfinite(float(v)):
+                raise SceneError(f"bounds[{i}]", f"non-finite number {v!r}")
+            vals.append(float(v))
+        bounds = (vals[0], vals[1], vals[2], vals[3])
+        raw_obs = doc.get("obstacles", [])
+        if not isinstance(raw_obs, list):
+            raise SceneError("obstacles", "must be a list")
+        obstacles = []
+        for i, o in enumerate(raw_obs):
+            where = f"obstacles[{i}]"
+            if not isinstance(o, dict):
+                raise SceneError(where, "must be an object")
+            oid = o.get("id", f"obstacle-{i}")
+            if not isinstance(oid, (str, int)) or isinstance(oid, bool):
+                raise SceneError(f"{where}.id", "must be a string")
+            oid = str(oid)
+            where = f"obstacles[{i}] (id {oid!r})"
+            if "polygon" not in o:
+                raise SceneError(f"{where}.polygon", "missing")
+            shell = _open_ring(_finite_points(o["polygon"], f"{where}.polygon", min_points=0))
+            holes_raw = o.get("holes", []) or []
+            if not isinstance(holes_raw, list):
+                raise SceneError(f"{where}.holes", "must be a list of rings")
+            holes = tuple(
+                _open_ring(_finite_points(h, f"{where}.holes[{j}]", min_points=0))
+                for j, h in enumerate(holes_raw)
+            )
+            blocks = o.get("blocks", "both")
+            height = o.get("height")
+            if height is not None:
+                if isinstance(height, bool) or not isinstance(height, (int, float)) or not math.isfinite(height) or height < 0:
+                    raise SceneError(f"{where}.height", f"must be a finite number >= 0, got {height!r}")
+                height = float(height)
+            kind = o.get("kind")
+            if kind is not None and not isinstance(kind, str):
+                raise SceneError(f"{where}.kind", "must be a string")
+            obstacles.append(Obstacle(oid, shell, holes, blocks, height, kind))
+        tour = None
+        if doc.get("tour") is not None:
+            t = doc["tour"]
+            if not isinstance(t, dict):
+                raise SceneError("tour", "must be an object with 'waypoints'")
+            wps = _finite_points(t.get("waypoints", []), "tour.waypoints", min_points=2)
+            hd = t.get("heading_deg")
+            if hd is not None and (isinstance(hd, bool) or not isinstance(hd, (int, float)) or not math.isfinite(hd)):
+                raise SceneError("tour.heading_deg", f"must be a finite number, got {hd!r}")
+            tour = Tour(wps, None if hd is None else float(hd))
+        units = doc.get("units", "m")
+        description = doc.get("description", "")
+        if not isinstance(units, str):
+            raise SceneError("units", "must be a string")
+        if not isinstance(description, str):
+            raise SceneError("description", "must be a string")
+        scene = cls(name, bounds, tuple(obstacles), tour, units, description)
+        scene.validate()
+        return scene
+
+    # ------------------------------------------------------------------ checks
+    def validate(self) -> None:
+        """Check the scene; raise :class:`SceneError` naming the first fault.
+
+        Checks: bounds non-empty; each obstacle has a unique id, a known ``blocks``,
+        rings of >= 3 distinct vertices with finite coordinates, no self-intersection,
+        non-zero area, and lies inside the bounds; tour waypoints inside the bounds and
+        outside motion-blocking obstacles.
+        """
+        xmin, ymin, xmax, ymax = self.bounds
+        if not all(math.isfinite(v) for v in self.bounds):
+            raise SceneError("bounds", "non-finite number")
+        if not (xmax > xmin and ymax > ymin):
+            raise SceneError("bounds", f"empty workspace {list(self.bounds)}: need xmax > xmin and ymax > ymin")
+        bbox = self.bounds_polygon
+        seen: dict[str, int] = {}
+        for i, o in enumerate(self.obstacles):
+            where = f"obstacles[{i}] (id {o.id!r})"
+            if o.id in seen:
+                raise SceneError(f"{where}.id", f"duplicate id, also used by obstacles[{seen[o.id]}]")
+            seen[o.id] = i
+            if o.blocks not in BLOCKS:
+                raise SceneError(f"{where}.blocks", f"unknown value {o.blocks!r}; use one of {', '.join(BLOCKS)}")
+            for ring_name, ring in [("polygon", o.polygon)] + [(f"holes[{j}]", h) for j, h in enumerate(o.holes)]:
+                _check_ring(ring, f"{where}.{ring_name}")
+            g = o.geometry
+            if not g.is_valid:
+                reason = shapely.is_valid_reason(g)
+                raise SceneError(where, f"invalid polygon: {reason}")
+            if g.area <= 0:
+                raise SceneError(where, "zero area")
+            if not bbox.covers(g):
+                pts = np.vstack([o.polygon, *o.holes]) if o.holes else o.polygon
+                outside = np.nonzero(
+                    (pts[:, 0] < xmin) | (pts[:, 0] > xmax) | (pts[:, 1] < ymin) | (pts[:, 1] > ymax)
+                )[0]
+                k = int(outside[0]) if len(outside) else 0
+                raise SceneError(
+                    f"{where}.polygon[{k}]",
+                    f"vertex {pts[k].tolist()} lies outside the bounds {list(self.bounds)}",
+                )
+        if self.tour is not None:
+            self.check_waypoints(self.tour.waypoints, where="tour.waypoints")
+
+    def check_waypoints(self, waypoints: np.ndarray, *, where: str = "waypoints") -> None:
+        """Raise :class:`SceneError` for a waypoint outside the bounds or inside an obstacle.
+
+        Parameters
+        ----------
+        waypoints : ndarray, shape (k, 2)
+        """
+        xmin, ymin, xmax, ymax = self.bounds
+        wps = np.asarray(waypoints, dtype=float).reshape(-1, 2)
+        for i, (x, y) in enumerate(wps):
+            if not (math.isfinite(x) and math.isfinite(y)):
+                raise SceneError(f"{where}[{i}]", "non-finite coordinate")
+            if not (xmin <= x <= xmax and ymin <= y <= ymax):
+                raise SceneError(f"{where}[{i}]", f"waypoint {[x, y]} lies outside the bounds {list(self.bounds)}")
+            for o in self.obstacles:
+                if o.blocks_motion and o.geometry.intersects(shapely.Point(x, y)):
+                    raise SceneError(
+                        f"{where}[{i}]", f"waypoint {[x, y]} lies inside motion-blocking obstacle {o.id!r}"
+                    )
+
+
+def _check_ring(ring: np.ndarray, where: str) -> None:
+    if ring.ndim != 2 or ring.shape[1] != 2:
+        raise SceneError(where, "expected a list of [x, y] points")
+    if not np.all(np.isfinite(ring)):
+        k = int(np.nonzero(~np.isfinite(ring).all(axis=1))[0][0])
+        raise SceneError(f"{where}[{k}]", "non-finite number")
+    distinct = np.unique(ring, axis=0)
+    if len(ring) < 3 or len(distinct) < 3:
+        raise SceneError(where, f"a polygon ring needs at least 3 distinct vertices, has {len(distinct)}")
+    ls = shapely.LinearRing(ring)
+    if not ls.is_simple:
+        # find the first pair of non-adjacent edges that cross, to name the vertex
+        n = len(ring)
+        segs = [shapely.LineString([ring[i], ring[(i + 1) % n]]) for i in range(n)]
+        for i in range(n):
+            for j in range(i + 2, n):
+                if i == 0 and j == n - 1:
+                    continue
+                if segs[i].intersects(segs[j]):
+                    raise SceneError(
+                        f"{where}[{i}]",
+                        f"self-intersecting ring: edge {i}-{(i + 1) % n} crosses edge {j}-{(j + 1) % n}",
+                    )
+        raise SceneError(where, "self-intersecting ring")
