@@ -146,15 +146,22 @@ class Tour:
     heading_deg : float or None
         A fixed world heading for the guide (the paper's figures move the guide
         "sidewise"); None lets the heading follow the path.
+    params : dict
+        Parameter overrides suited to the scene's scale (a house plan in metres wants
+        view distances of a few metres, not the paper's 12 / 20 / 60 units). Requests
+        that plan this scene start from these and override them field by field.
     """
 
     waypoints: np.ndarray
     heading_deg: float | None = None
+    params: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"waypoints": self.waypoints.tolist()}
         if self.heading_deg is not None:
             d["heading_deg"] = self.heading_deg
+        if self.params:
+            d["params"] = dict(self.params)
         return d
 
 
@@ -310,7 +317,16 @@ class Scene:
             hd = t.get("heading_deg")
             if hd is not None and (isinstance(hd, bool) or not isinstance(hd, (int, float)) or not math.isfinite(hd)):
                 raise SceneError("tour.heading_deg", f"must be a finite number, got {hd!r}")
-            tour = Tour(wps, None if hd is None else float(hd))
+            tp = t.get("params") or {}
+            if not isinstance(tp, dict):
+                raise SceneError("tour.params", "must be an object of parameter overrides")
+            from camtrack.params import Params, ParamsError
+
+            try:
+                Params.from_dict(tp, where="tour.params")
+            except ParamsError as e:
+                raise SceneError(e.where, e.message) from None
+            tour = Tour(wps, None if hd is None else float(hd), dict(tp))
         units = doc.get("units", "m")
         description = doc.get("description", "")
         if not isinstance(units, str):

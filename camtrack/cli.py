@@ -1,0 +1,197 @@
+"""The ``camtrack`` command line.
+
+Exit codes: 0 a plan (or a valid plan for ``validate``), 3 an infeasible or timed-out plan
+(still written), 2 invalid input (one line on stderr naming what is wrong), 1 an invalid
+plan for ``validate``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+__all__ = ["main"]
+
+
+class _Progress:
+    """A one-line progress bar on a terminal's stderr, shown only for long plans."""
+
+    def __init__(self, label: str, *, stream=None, delay: float = 0.3) -> None:
+        self.stream = stream or sys.stderr
+        self.enabled = self.stream.isatty()
+        self.label = label
+        self.t0 = time.monotonic()
+        self.delay = delay
+        self.shown = False
+
+    def __call__(self, fraction: float) -> None:
+        if not self.enabled or time.monotonic() - self.t0 < self.delay:
+            return
+        width = 30
+        n = int(round(max(0.0, min(1.0, fraction)) * width))
+        self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (width - n)}] {fraction * 100:5.1f}%")
+        self.stream.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            self.stream.write("\r" + " " * 60 + "\r")
+            self.stream.flush()
+
+
+def _fail(msg: str) -> int:
+    print(f"camtrack: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def _read_json(path: str) -> Any:
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not UTF-8 text") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}: invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
+
+
+def _lookup(scene_id: str):
+    from camtrack.bundled import bundled_scene
+
+    return bundled_scene(scene_id)
+
+
+def _summary(plan) -> str:
+    s = plan.stats
+    line = (f"{plan.status}: {plan.n} samples over {plan.t[-1] if plan.n else 0:.1f} s, planner {plan.planner}, "
+            f"cost {s.cost:.1f}, camera path {s.camera_path_length:.1f}, max speed {s.max_camera_speed:.2f}/s; "
+            f"planned in {s.planning_ms:.1f} ms (guide {s.guide_ms:.1f}, tracking {s.tracking_ms:.1f}, "
+            f"post {s.postprocess_ms:.1f}); {s.expanded} expanded, {s.generated} generated")
+    if plan.failure is not None:
+        line += f"\n  {plan.failure.message}"
+    return line
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from camtrack.params import ParamsError
+    from camtrack.request import PlanRequest, RequestError
+    from camtrack.scene import SceneError
+    from camtrack.scene.loaders import load_scene
+
+    try:
+        if args.request:
+            doc = _read_json(args.request)
+            req = PlanRequest.from_dict(doc, scene_lookup=_lookup)
+        elif args.scene:
+            scene = _lookup(args.scene) if not Path(args.scene).exists() else load_scene(args.scene)
+            if scene is None:
+                return _fail(f"{args.scene}: no such file or bundled scene")
+            doc: dict[str, Any] = {"scene": scene.to_dict()}
+            if args.planner:
+                doc["planner"] = args.planner
+            req = PlanRequest.from_dict(doc, scene_lookup=_lookup)
+        else:
+            return _fail("give a SCENE or --request REQUEST.json")
+        if args.planner and args.request:
+            from dataclasses import replace
+
+            req = replace(req, planner=args.planner)
+        progress = _Progress("planning")
+        try:
+            plan = req.run(progress=progress)
+        finally:
+            progress.close()
+    except (RequestError, SceneError, ParamsError, ValueError) as e:
+        return _fail(str(e))
+    text = json.dumps(plan.to_dict(), indent=None if args.compact else 1)
+    if args.out:
+        Path(args.out).write_text(text + "\n", encoding="utf-8")
+    else:
+        sys.stdout.write(text + "\n")
+    if not args.quiet:
+        print(_summary(plan), file=sys.stderr)
+    return 0 if plan.status == "ok" else 3
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from camtrack.plan import Plan, PlanError
+    from camtrack.scene import SceneError
+    from camtrack.scene.loaders import load_scene
+    from camtrack.validate import validate_plan
+
+    try:
+        scene = _lookup(args.scene) if not Path(args.scene).exists() else load_scene(args.scene)
+        if scene is None:
+            return _fail(f"{args.scene}: no such file or bundled scene")
+        plan = Plan.from_dict(_read_json(args.plan))
+    except (SceneError, PlanError, ValueError) as e:
+        return _fail(str(e))
+    report = validate_plan(scene, plan)
+    print(f"{args.plan}: plan status {plan.status}; " + report.summary())
+    return 0 if report.ok else 1
+
+
+def cmd_scenes(args: argparse.Namespace) -> int:
+    from camtrack.bundled import bundled_scenes
+
+    for sid, s in bundled_scenes().items():
+        tour = f"{len(s.tour.waypoints)} waypoints" if s.tour else "no tour"
+        print(f"{sid:16s} {s.width:g} x {s.height:g} {s.units}, {len(s.obstacles)} obstacles, {tour}: {s.description}")
+    return 0
+
+
+def cmd_import(args: argparse.Namespace) -> int:
+    from camtrack.scene import SceneError
+    from camtrack.scene.loaders import load_scene
+
+    try:
+        scene = load_scene(args.map)
+    except (SceneError, ValueError) as e:
+        return _fail(str(e))
+    text = json.dumps(scene.to_dict(), indent=1)
+    if args.out:
+        Path(args.out).write_text(text + "\n", encoding="utf-8")
+    else:
+        sys.stdout.write(text + "\n")
+    print(f"imported {args.map}: {len(scene.obstacles)} obstacles in {scene.width:g} x {scene.height:g}",
+          file=sys.stderr)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="camtrack", description="Plan virtual-camera tours (Li & Yu, ICRA 1999).")
+    sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("plan", help="plan a scene's default tour, or a request document")
+    p.add_argument("scene", nargs="?", help="a scene file (any imported format) or a bundled scene id")
+    p.add_argument("--request", help="a plan request document (JSON)")
+    p.add_argument("--out", help="write the plan here (default: stdout)")
+    p.add_argument("--planner", choices=["bfp", "optimal"], help="override the planner")
+    p.add_argument("--compact", action="store_true", help="write compact JSON")
+    p.add_argument("--quiet", action="store_true", help="no summary on stderr")
+    p.set_defaults(func=cmd_plan)
+    v = sub.add_parser("validate", help="check a plan against its scene exactly")
+    v.add_argument("scene")
+    v.add_argument("plan")
+    v.set_defaults(func=cmd_validate)
+    s = sub.add_parser("scenes", help="list the bundled scenes")
+    s.set_defaults(func=cmd_scenes)
+    i = sub.add_parser("import", help="convert a layout map (ROS YAML, MovingAI .map, HouseExpo, GeoJSON) to camtrack.scene/1")
+    i.add_argument("map")
+    i.add_argument("--out")
+    i.set_defaults(func=cmd_import)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return int(args.func(args))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,185 @@
+"""The plan: ``camtrack.plan/1`` documents, their status, statistics and failure report."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from camtrack.params import Params, Weights
+from camtrack.tracking import SearchFailure
+
+__all__ = ["PLAN_SCHEMA", "STATUSES", "Plan", "PlanError", "PlanStats"]
+
+PLAN_SCHEMA = "camtrack.plan/1"
+STATUSES = ("ok", "infeasible", "timeout")
+CSV_COLUMNS = ("t", "target_x", "target_y", "target_theta", "camera_x", "camera_y", "camera_heading",
+               "camera_phi", "camera_l", "camera_view_angle")
+
+
+class PlanError(ValueError):
+    """A plan document that cannot be read; ``where`` names the field."""
+
+    def __init__(self, where: str, message: str) -> None:
+        self.where = where
+        self.message = message
+        super().__init__(f"{where}: {message}")
+
+
+@dataclass(frozen=True)
+class PlanStats:
+    """Figures of one planning run (times in milliseconds)."""
+
+    planning_ms: float = 0.0
+    guide_ms: float = 0.0
+    tracking_ms: float = 0.0
+    postprocess_ms: float = 0.0
+    expanded: int = 0
+    generated: int = 0
+    cost: float = 0.0
+    camera_path_length: float = 0.0
+    max_camera_speed: float = 0.0
+    legality: str = "on_the_fly"
+    legality_evaluated: int = 0
+    smoothed_segments: int = 0
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """A planned tour: guide and camera samples evenly spaced in time.
+
+    Attributes
+    ----------
+    status : {"ok", "infeasible", "timeout"}
+    planner : {"bfp", "optimal"}
+    scene_name, scene_sha256 : str
+    waypoints : ndarray, shape (k, 2)
+    weights : Weights
+    params : Params
+        Resolved (``dt`` and ``dp`` filled in).
+    t : ndarray, shape (N,)
+    target : ndarray, shape (N, 3)
+        Guide x, y, theta.
+    camera : ndarray, shape (N, 6)
+        Camera x, y, heading, phi, l, view_angle.
+    stats : PlanStats
+    failure : SearchFailure or None
+    """
+
+    status: str
+    planner: str
+    scene_name: str
+    scene_sha256: str
+    waypoints: np.ndarray
+    weights: Weights
+    params: Params
+    t: np.ndarray
+    target: np.ndarray
+    camera: np.ndarray
+    stats: PlanStats
+    failure: SearchFailure | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    @property
+    def n(self) -> int:
+        return len(self.t)
+
+    # -- documents ---------------------------------------------------------------
+    def params_dict(self) -> dict[str, Any]:
+        d = self.params.to_dict()
+        d["fov_half_angle_deg"] = self.params.fov_half_angle_deg
+        return d
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``camtrack.plan/1`` document."""
+        t = self.t.tolist()
+        tg = self.target.tolist()
+        cm = self.camera.tolist()
+        samples = [
+            {"t": t[k],
+             "target": {"x": g[0], "y": g[1], "theta": g[2]},
+             "camera": {"x": c[0], "y": c[1], "heading": c[2], "phi": c[3], "l": c[4], "view_angle": c[5]}}
+            for k, (g, c) in enumerate(zip(tg, cm))
+        ]
+        return {
+            "schema": PLAN_SCHEMA,
+            "status": self.status,
+            "planner": self.planner,
+            "scene": {"name": self.scene_name, "sha256": self.scene_sha256},
+            "waypoints": self.waypoints.tolist(),
+            "weights": self.weights.to_dict(),
+            "params": self.params_dict(),
+            "samples": samples,
+            "stats": self.stats.to_dict(),
+            "failure": None if self.failure is None else self.failure.to_dict(),
+        }
+
+    def to_csv(self) -> str:
+        """One row per sample: t, target x/y/theta, camera x/y/heading/phi/l/view_angle."""
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(CSV_COLUMNS)
+        rows = np.column_stack([self.t, self.target, self.camera]) if self.n else np.zeros((0, 10))
+        for r in rows.tolist():
+            w.writerow([repr(v) for v in r])
+        return buf.getvalue()
+
+    @classmethod
+    def from_dict(cls, doc: Any) -> Plan:
+        """Read a ``camtrack.plan/1`` document (as written by :meth:`to_dict`)."""
+        if not isinstance(doc, dict):
+            raise PlanError("", "a plan document must be a JSON object")
+        if doc.get("schema") != PLAN_SCHEMA:
+            raise PlanError("schema", f"expected {PLAN_SCHEMA!r}, got {doc.get('schema')!r}")
+        status = doc.get("status")
+        if status not in STATUSES:
+            raise PlanError("status", f"must be one of {', '.join(STATUSES)}, got {status!r}")
+        params_doc = dict(doc.get("params") or {})
+        params = Params.from_dict(params_doc)
+        weights = Weights.from_dict(doc.get("weights"))
+        samples = doc.get("samples")
+        if not isinstance(samples, list):
+            raise PlanError("samples", "must be a list")
+        n = len(samples)
+        t = np.empty(n)
+        target = np.empty((n, 3))
+        camera = np.empty((n, 6))
+        for k, s in enumerate(samples):
+            try:
+                t[k] = _num(s["t"])
+                g, c = s["target"], s["camera"]
+                target[k] = [_num(g["x"]), _num(g["y"]), _num(g["theta"])]
+                camera[k] = [_num(c[f]) for f in ("x", "y", "heading", "phi", "l", "view_angle")]
+            except (KeyError, TypeError, ValueError) as e:
+                raise PlanError(f"samples[{k}]", f"malformed sample ({e})") from None
+        sc = doc.get("scene") or {}
+        wps = np.asarray(doc.get("waypoints") or [], dtype=float).reshape(-1, 2)
+        st = doc.get("stats") or {}
+        known = set(PlanStats.__dataclass_fields__)
+        stats = PlanStats(**{k: v for k, v in st.items() if k in known})
+        f = doc.get("failure")
+        failure = None
+        if isinstance(f, dict):
+            failure = SearchFailure(int(f.get("time_index", 0)), float(f.get("t", 0.0)),
+                                    dict(f.get("reasons") or {}), str(f.get("message", "")))
+        return cls(status, str(doc.get("planner", "bfp")), str(sc.get("name", "")), str(sc.get("sha256", "")),
+                   wps, weights, params, t, target, camera, stats, failure)
+
+
+def _num(v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ValueError(f"expected a number, got {v!r}")
+    f = float(v)
+    if not math.isfinite(f):
+        raise ValueError(f"non-finite number {v!r}")
+    return f

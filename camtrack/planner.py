@@ -1,0 +1,192 @@
+"""Plan a whole tour: the guide's path, then the camera's tracking motion, then post-processing.
+
+This is the paper's pipeline (sections 3-4): a path planning module for the target, a
+motion tracking module for the camera (BFP, or the optimal dynamic-programming planner it
+is measured against), smoothing, and the view-angle pass.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+
+from camtrack.cost import CostModel
+from camtrack.gridsearch import SearchTimeout
+
+from camtrack.params import Params, ParamsError, Weights
+from camtrack.plan import Plan, PlanStats
+from camtrack.postprocess import smooth_path, view_angles
+from camtrack.scene import Scene, SceneError
+from camtrack.space import TargetTrajectory, TrackingSpace
+from camtrack.tracking import SearchFailure, SearchResult, best_first_search
+from camtrack.validity import MotionChecker, ValidityChecker
+
+__all__ = ["PLANNERS", "plan_tour", "track"]
+
+PLANNERS = ("bfp", "optimal")
+
+
+def _resolve_mode(params: Params, planner: str) -> str:
+    if params.legality != "auto":
+        return params.legality
+    # BFP touches a thin tube of the space: checking batches on the fly is cheaper than
+    # tabulating whole slices. The optimal planner visits every reachable node.
+    return "table" if planner == "optimal" else "on_the_fly"
+
+
+def track(
+    scene: Scene,
+    trajectory: TargetTrajectory,
+    *,
+    weights: Weights,
+    params: Params,
+    planner: str = "bfp",
+    start: tuple[float, float] | None = None,
+    initial_heading: float | None = None,
+    deadline: float | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> tuple[SearchResult, np.ndarray, PlanStats]:
+    """Plan the camera along a given target trajectory.
+
+    Returns
+    -------
+    result : SearchResult
+        The (possibly smoothed) path in (phi, l).
+    camera : ndarray, shape (M, 6)
+        x, y, heading, phi, l, view_angle per sample of the path.
+    stats : PlanStats
+        Tracking figures (guide_ms left 0).
+    """
+    if planner not in PLANNERS:
+        raise ParamsError("planner", f"unknown planner {planner!r}; use one of {', '.join(PLANNERS)}")
+    t0 = time.perf_counter()
+    space = TrackingSpace(trajectory, params)
+    mode = _resolve_mode(params, planner)
+    checker = ValidityChecker(scene, space, mode=mode)
+    motion = MotionChecker(space)
+    cost = CostModel(weights, params, space.n_t)
+    if planner == "bfp":
+        res = best_first_search(space, checker, motion, cost, start=start, queue=params.queue,
+                                deadline=deadline, progress=progress)
+    else:
+        from camtrack.optimal import optimal_search
+
+        res = optimal_search(space, checker, motion, cost, start=start, deadline=deadline, progress=progress)
+    t1 = time.perf_counter()
+    phi, l = res.phi, res.l
+    replaced = 0
+    if res.status == "ok" and params.smoothing and len(phi) > 2:
+        phi, l, replaced = smooth_path(space, checker, motion, cost, phi, l)
+        res = replace(res, phi=phi, l=l)
+    m = len(phi)
+    ks = np.arange(m)
+    cam_xy = space.camera_xy(ks, phi, l) if m else np.zeros((0, 2))
+    if m:
+        heading, va = view_angles(cam_xy, trajectory.xy[:m], params.fov_half_angle, initial_heading=initial_heading)
+    else:
+        heading = va = np.zeros(0)
+    camera = np.column_stack([cam_xy, heading, phi, l, va]) if m else np.zeros((0, 6))
+    t2 = time.perf_counter()
+    disp = np.hypot(*np.diff(cam_xy, axis=0).T) if m > 1 else np.zeros(0)
+    stats = PlanStats(
+        tracking_ms=(t1 - t0) * 1e3,
+        postprocess_ms=(t2 - t1) * 1e3,
+        expanded=res.expanded,
+        generated=res.generated,
+        cost=cost.path_cost(phi, l, cam_xy) if m else 0.0,
+        camera_path_length=float(disp.sum()),
+        max_camera_speed=float(disp.max() / space.dt) if len(disp) else 0.0,
+        legality=mode,
+        legality_evaluated=checker.evaluated,
+        smoothed_segments=replaced,
+    )
+    return res, camera, stats
+
+
+def plan_tour(
+    scene: Scene,
+    *,
+    waypoints: np.ndarray | None = None,
+    weights: Weights | None = None,
+    params: Params | None = None,
+    planner: str = "bfp",
+    start: tuple[float, float] | None = None,
+    deadline: float | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> Plan:
+    """Plan the guide's path and the camera's tracking motion for a tour.
+
+    Parameters
+    ----------
+    scene : Scene
+    waypoints : ndarray, shape (k, 2), optional
+        Defaults to the scene's tour.
+    weights, params : optional
+        Defaults reproduce the paper's setting.
+    planner : {"bfp", "optimal"}
+    start : (phi, l), optional
+        The camera's initial relative configuration (radians, units).
+    deadline : float, optional
+        ``time.monotonic()`` value; past it the plan ends with status ``timeout``.
+    progress : callable, optional
+        Called with a fraction in [0, 1] during the tracking search.
+
+    Returns
+    -------
+    Plan
+        ``ok``, ``infeasible`` (with the longest feasible prefix and a failure report) or
+        ``timeout``.
+
+    Raises
+    ------
+    SceneError
+        An invalid or unreachable waypoint (``GuideError``), naming it.
+    ParamsError
+        Inconsistent parameters, naming the field.
+    """
+    t0 = time.perf_counter()
+    if params is None:
+        params = Params.from_dict(dict(scene.tour.params)) if scene.tour is not None else Params()
+    params.check()
+    weights = weights or Weights()
+    if planner not in PLANNERS:
+        raise ParamsError("planner", f"unknown planner {planner!r}; use one of {', '.join(PLANNERS)}")
+    if waypoints is None:
+        if scene.tour is None:
+            raise SceneError("waypoints", f"scene {scene.name!r} has no default tour: give waypoints")
+        waypoints = scene.tour.waypoints
+        if params.guide_heading_deg is None and scene.tour.heading_deg is not None:
+            params = replace(params, guide_heading_deg=scene.tour.heading_deg)
+    wps = np.asarray(waypoints, dtype=float).reshape(-1, 2)
+    resolved = params.resolved()
+    from camtrack.guide import plan_guide
+
+    try:
+        guide = plan_guide(scene, wps, params, deadline=deadline)
+    except SearchTimeout:
+        ms = (time.perf_counter() - t0) * 1e3
+        fail = SearchFailure(0, 0.0, {"collision": 0, "occlusion": 0, "speed": 0, "bounds": 0},
+                             "the planning deadline passed while planning the guide's path")
+        return Plan("timeout", planner, scene.name, scene.sha256, wps, weights, resolved, np.zeros(0),
+                    np.zeros((0, 3)), np.zeros((0, 6)), PlanStats(planning_ms=ms, guide_ms=ms), fail)
+    t1 = time.perf_counter()
+    traj = TargetTrajectory(guide.t, guide.xy, guide.theta)
+    res, camera, stats = track(scene, traj, weights=weights, params=params, planner=planner, start=start,
+                               deadline=deadline, progress=progress)
+    m = len(camera)
+    target = np.column_stack([guide.xy[:m], guide.theta[:m]])
+    t_end = time.perf_counter()
+    stats = replace(stats, guide_ms=(t1 - t0) * 1e3, planning_ms=(t_end - t0) * 1e3)
+    return Plan(res.status, planner, scene.name, scene.sha256, wps, weights, resolved, guide.t[:m].copy(),
+                target, camera, stats, res.failure)
+
+
+def deg_start(start: dict | None) -> tuple[float, float] | None:
+    """``{"phi_deg": .., "l": ..}`` to ``(phi, l)`` in radians."""
+    if start is None:
+        return None
+    return (math.radians(float(start.get("phi_deg", 0.0))), float(start["l"]))

@@ -1,0 +1,146 @@
+"""The plan request document (body of ``POST /api/plans``, file of ``camtrack plan --request``)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from camtrack.params import Params, ParamsError, Weights
+from camtrack.planner import PLANNERS, plan_tour
+from camtrack.plan import Plan
+from camtrack.scene import Scene, SceneError
+
+__all__ = ["PlanRequest", "RequestError"]
+
+
+class RequestError(ValueError):
+    """An invalid plan request; ``where`` names the field (e.g. ``waypoints[2]``)."""
+
+    def __init__(self, where: str, message: str) -> None:
+        self.where = where
+        self.message = message
+        super().__init__(f"{where}: {message}" if where else message)
+
+
+@dataclass(frozen=True, eq=False)
+class PlanRequest:
+    """A parsed, validated plan request.
+
+    Attributes
+    ----------
+    scene : Scene
+    scene_id : str or None
+    waypoints : ndarray, shape (k, 2) or None
+        None plans the scene's default tour.
+    weights : Weights
+    params : Params
+    planner : {"bfp", "optimal"}
+    start : (phi, l) or None
+        Radians and units.
+    """
+
+    scene: Scene
+    scene_id: str | None
+    waypoints: np.ndarray | None
+    weights: Weights
+    params: Params
+    planner: str
+    start: tuple[float, float] | None
+
+    @classmethod
+    def from_dict(cls, doc: Any, *, scene_lookup: Callable[[str], Scene | None]) -> PlanRequest:
+        """Parse a request; ``scene_lookup(id)`` returns a stored scene or None.
+
+        Raises
+        ------
+        RequestError
+            Naming the field; scene, parameter and waypoint errors are re-raised as
+            RequestError with their path prefixed.
+        """
+        if not isinstance(doc, dict):
+            raise RequestError("", "a plan request must be a JSON object")
+        known = {"scene_id", "scene", "waypoints", "weights", "params", "planner", "start"}
+        for key in doc:
+            if key not in known:
+                raise RequestError(key, f"unknown field; known: {', '.join(sorted(known))}")
+        sid, inline = doc.get("scene_id"), doc.get("scene")
+        if (sid is None) == (inline is None):
+            raise RequestError("scene_id", "give exactly one of 'scene_id' and 'scene'")
+        if sid is not None:
+            if not isinstance(sid, str):
+                raise RequestError("scene_id", "must be a string")
+            scene = scene_lookup(sid)
+            if scene is None:
+                raise RequestError("scene_id", f"no scene with id {sid!r}")
+        else:
+            try:
+                scene = Scene.from_dict(inline)
+            except SceneError as e:
+                raise RequestError(_join("scene", e.where), e.message) from None
+        try:
+            weights = Weights.from_dict(doc.get("weights"))
+            raw_params = doc.get("params")
+            if raw_params is not None and not isinstance(raw_params, dict):
+                raise ParamsError("params", f"must be an object, got {type(raw_params).__name__}")
+            base = dict(scene.tour.params) if scene.tour is not None else {}
+            params = Params.from_dict({**base, **(raw_params or {})})
+        except ParamsError as e:
+            raise RequestError(e.where, e.message) from None
+        for name in ("time", "direction", "distance", "movement"):
+            if getattr(weights, name) < 0:
+                raise RequestError(f"weights.{name}", f"must be >= 0, got {getattr(weights, name)}")
+        planner = doc.get("planner", "bfp")
+        if planner not in PLANNERS:
+            raise RequestError("planner", f"unknown planner {planner!r}; use one of {', '.join(PLANNERS)}")
+        wps = None
+        if doc.get("waypoints") is not None:
+            raw = doc["waypoints"]
+            if not isinstance(raw, list) or len(raw) < 2:
+                raise RequestError("waypoints", "give at least 2 waypoints as [[x, y], ...]")
+            pts = []
+            for i, w in enumerate(raw):
+                if (not isinstance(w, list) or len(w) != 2
+                        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in w)):
+                    raise RequestError(f"waypoints[{i}]", f"expected [x, y] numbers, got {w!r}")
+                if not all(math.isfinite(v) for v in w):
+                    raise RequestError(f"waypoints[{i}]", "non-finite coordinate")
+                pts.append(w)
+            wps = np.asarray(pts, dtype=float)
+            try:
+                scene.check_waypoints(wps)
+            except SceneError as e:
+                raise RequestError(e.where, e.message) from None
+        elif scene.tour is None:
+            raise RequestError("waypoints", f"scene {scene.name!r} has no default tour: give waypoints")
+        start = None
+        if doc.get("start") is not None:
+            s = doc["start"]
+            if not isinstance(s, dict):
+                raise RequestError("start", "must be an object {phi_deg, l}")
+            for key in s:
+                if key not in ("phi_deg", "l"):
+                    raise RequestError(f"start.{key}", "unknown field; known: phi_deg, l")
+            phi_deg = s.get("phi_deg", params.phi0_deg)
+            lval = s.get("l", params.l0)
+            for key, v in (("phi_deg", phi_deg), ("l", lval)):
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                    raise RequestError(f"start.{key}", f"must be a finite number, got {v!r}")
+            if abs(phi_deg - params.phi0_deg) > params.phi_range_deg / 2:
+                raise RequestError("start.phi_deg", f"{phi_deg} is outside phi0 +- {params.phi_range_deg / 2} deg")
+            if not (params.l_min <= lval <= params.l_max):
+                raise RequestError("start.l", f"{lval} is outside [{params.l_min}, {params.l_max}]")
+            start = (math.radians(phi_deg), float(lval))
+        return cls(scene, sid, wps, weights, params, planner, start)
+
+    def run(self, *, deadline: float | None = None, progress: Callable[[float], None] | None = None) -> Plan:
+        """Plan this request (see :func:`camtrack.plan_tour`)."""
+        return plan_tour(self.scene, waypoints=self.waypoints, weights=self.weights, params=self.params,
+                         planner=self.planner, start=self.start, deadline=deadline, progress=progress)
+
+
+def _join(prefix: str, where: str) -> str:
+    return f"{prefix}.{where}" if where else prefix

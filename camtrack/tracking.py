@@ -1,0 +1,296 @@
+"""The camera's tracking motion: the paper's best-first planner (BFP, sections 3-4).
+
+The search runs in the relative configuration-time space (t, phi, l) with the view angle
+locked (it is recovered by :func:`camtrack.postprocess.view_angles`). From a configuration
+at slice k the 9 neighbours at slice k+1 are phi and l each stepped by -1, 0 or +1
+(:data:`camtrack.space.NEIGHBOUR_OFFSETS`). Configurations are marked visited when they
+are generated (figure 2); only legal ones enter OPEN, and the first legal configuration
+generated in the last time slice ends the search.
+
+OPEN is section 4's two-level list by default: one bucket per time index, a binary heap
+inside each, and FIRST takes the cheapest configuration of the deepest non-empty bucket.
+Under it the time term ``w_time * f1`` is constant within a bucket and so cannot change the
+order: the search dives toward the last slice and backs up only when stuck, which is what
+makes it fast. ``queue="single"`` orders one heap on the full eq. (1) cost instead, so the
+time weight trades depth against the viewing terms: slower, but the viewing weights win
+more often. Heap entries carry a tie-breaking counter so equal costs pop in insertion order.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from camtrack.cost import CostModel
+from camtrack.space import NEIGHBOUR_OFFSETS, TrackingSpace
+from camtrack.validity import REASONS, MotionChecker, Reason, ValidityChecker
+
+__all__ = ["SearchFailure", "SearchResult", "best_first_search", "reason_counts"]
+
+_DI = NEIGHBOUR_OFFSETS[:, 0]
+_DJ = NEIGHBOUR_OFFSETS[:, 1]
+_START = -1
+
+
+@dataclass(frozen=True)
+class SearchFailure:
+    """Where and why a search ran out.
+
+    Attributes
+    ----------
+    time_index : int
+        The first time slice that no legal configuration reached.
+    t : float
+    reasons : dict
+        Rejected candidates at that slice per reason (bounds, collision, occlusion, speed),
+        each candidate counted once under the first check it failed.
+    message : str
+    """
+
+    time_index: int
+    t: float
+    reasons: dict[str, int]
+    message: str
+
+    def to_dict(self) -> dict:
+        return {"time_index": self.time_index, "t": self.t, "reasons": dict(self.reasons), "message": self.message}
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """Outcome of a tracking search.
+
+    Attributes
+    ----------
+    status : {"ok", "infeasible", "timeout"}
+    phi, l : ndarray, shape (M,)
+        The path (M = N when ok) or the longest feasible prefix found.
+    expanded, generated : int
+    failure : SearchFailure or None
+    """
+
+    status: str
+    phi: np.ndarray
+    l: np.ndarray
+    expanded: int
+    generated: int
+    failure: SearchFailure | None = None
+    extra: dict = field(default_factory=dict)
+
+
+def reason_counts(codes: np.ndarray) -> dict[str, int]:
+    """Count reason codes into ``{"collision": .., "occlusion": .., "speed": .., "bounds": ..}``."""
+    c = np.bincount(np.asarray(codes, dtype=np.int64), minlength=5)
+    return {name: int(c[Reason[name.upper()]]) for name in REASONS}
+
+
+def failure_message(time_index: int, t: float, reasons: dict[str, int]) -> str:
+    total = sum(reasons.values())
+    if total == 0:
+        return f"the search ran out at time step {time_index} (t = {t:.2f} s): no candidate configuration was left"
+    parts = [f"{n} {name}" for name, n in sorted(reasons.items(), key=lambda kv: -kv[1]) if n]
+    main = max(reasons, key=reasons.get)
+    why = {
+        "collision": "the camera would hit an obstacle",
+        "occlusion": "an obstacle would hide the guide",
+        "speed": "the camera would have to move faster than v_max",
+        "bounds": "the camera would leave the workspace or its distance/direction range",
+    }[main]
+    return (f"no legal camera configuration at time step {time_index} (t = {t:.2f} s): mostly because {why} "
+            f"({', '.join(parts)} of {total} candidates rejected)")
+
+
+def best_first_search(
+    space: TrackingSpace,
+    checker: ValidityChecker,
+    motion: MotionChecker,
+    cost: CostModel,
+    *,
+    start: tuple[float, float] | None = None,
+    queue: str = "two_level",
+    deadline: float | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> SearchResult:
+    """BFP (figure 2) over ``space``.
+
+    Parameters
+    ----------
+    space, checker, motion, cost
+        The grid, the configuration validity checker, the step (speed) check and eq. (1).
+    start : (phi, l) or None
+        The initial configuration (any real values, on the grid or not). ``None`` takes the
+        cheapest legal configuration of the first slice.
+    queue : {"two_level", "single"}
+    deadline : float or None
+        ``time.monotonic()`` value after which the search stops with ``status="timeout"``.
+    progress : callable or None
+        Called now and then with the fraction of time slices reached.
+
+    Returns
+    -------
+    SearchResult
+    """
+    if queue not in ("two_level", "single"):
+        raise ValueError(f"unknown queue {queue!r}")
+    n_t, n_phi, n_l = space.shape
+    if n_t < 1:
+        raise ValueError("empty trajectory")
+    t_arr = space.trajectory.t
+    ss = space.slice_size
+    reasons = np.zeros((n_t, 5), dtype=np.int64)
+
+    # ---- the start configuration
+    if start is not None:
+        phi_s, l_s = float(start[0]), float(start[1])
+        code = checker.compute(0, np.array([phi_s]), np.array([l_s]))
+        if code[0] != Reason.LEGAL:
+            rc = reason_counts(code)
+            return _infeasible(space, 0, rc, [], [], 0, 1)
+        i_s, j_s = space.nearest_index(phi_s, l_s)
+    else:
+        phi0, l0 = space.slice_configs()
+        codes = checker.compute(0, phi0, l0)
+        legal = np.nonzero(codes == Reason.LEGAL)[0]
+        if len(legal) == 0:
+            return _infeasible(space, 0, reason_counts(codes), [], [], 0, len(codes))
+        c0 = cost.node_cost(0, phi0[legal], l0[legal], 0.0)
+        best = int(legal[np.argmin(c0)])
+        i_s, j_s = divmod(best, n_l)
+        phi_s, l_s = float(space.phi[i_s]), float(space.l[j_s])
+    start_xy = space.camera_xy(0, np.array([phi_s]), np.array([l_s]))[0]
+    if n_t == 1:
+        return SearchResult("ok", np.array([phi_s]), np.array([l_s]), 0, 1)
+
+    visited = np.zeros(n_t * ss, dtype=bool)
+    if start is None:
+        visited[i_s * n_l + j_s] = True
+    # node -> (parent, camera x, camera y); nodes are flat grid ids, the start is _START
+    info: dict[int, tuple[int, float, float]] = {_START: (_START, float(start_xy[0]), float(start_xy[1]))}
+    counter = itertools.count()
+    two_level = queue == "two_level"
+    buckets: list[list] = [[] for _ in range(n_t)] if two_level else []
+    heap: list = []
+    top = 0
+    if two_level:
+        buckets[0].append((0.0, next(counter), _START))
+    else:
+        heap.append((0.0, next(counter), _START))
+    deepest, deepest_cost, deepest_node = 0, 0.0, _START
+    expanded = 0
+    generated = 1
+    phi_grid, l_grid = space.phi, space.l
+    limit = motion.limit
+    goal: int | None = None
+
+    while True:
+        # ---- FIRST
+        if two_level:
+            while top >= 0 and not buckets[top]:
+                top -= 1
+            if top < 0:
+                break
+            _, _, q = heapq.heappop(buckets[top])
+            k = top
+        else:
+            if not heap:
+                break
+            _, _, q = heapq.heappop(heap)
+            k = 0 if q == _START else q // ss
+        expanded += 1
+        if (expanded & 255) == 0:
+            if deadline is not None and time.monotonic() > deadline:
+                return _partial(space, "timeout", info, deepest_node, deepest, reasons, expanded, generated, phi_s, l_s)
+            if progress is not None:
+                progress((deepest + 1) / n_t)
+        if q == _START:
+            i, j = i_s, j_s
+        else:
+            rem = q - k * ss
+            i, j = divmod(rem, n_l)
+        _, qx, qy = info[q]
+        kn = k + 1
+        ci = i + _DI
+        cj = j + _DJ
+        inside = (ci >= 0) & (ci < n_phi) & (cj >= 0) & (cj < n_l)
+        if not inside.all():
+            reasons[kn, Reason.BOUNDS] += int((~inside).sum())
+            ci = ci[inside]
+            cj = cj[inside]
+        ids = kn * ss + ci * n_l + cj
+        fresh = ~visited[ids]
+        if not fresh.all():
+            ids, ci, cj = ids[fresh], ci[fresh], cj[fresh]
+        if len(ids) == 0:
+            continue
+        visited[ids] = True
+        generated += len(ids)
+        codes = checker.grid_reasons(kn, ci, cj)
+        phis = phi_grid[ci]
+        ls = l_grid[cj]
+        cam = space.camera_xy(kn, phis, ls)
+        disp = np.hypot(cam[:, 0] - qx, cam[:, 1] - qy)
+        codes = np.where((codes == Reason.LEGAL) & (disp > limit), np.uint8(Reason.SPEED), codes)
+        reasons[kn] += np.bincount(codes, minlength=5)
+        legal = np.nonzero(codes == Reason.LEGAL)[0]
+        if len(legal) == 0:
+            continue
+        f = cost.node_cost(kn, phis[legal], ls[legal], disp[legal])
+        for a, fa in zip(legal.tolist(), f.tolist()):
+            node = int(ids[a])
+            info[node] = (q, float(cam[a, 0]), float(cam[a, 1]))
+            if two_level:
+                heapq.heappush(buckets[kn], (fa, next(counter), node))
+            else:
+                heapq.heappush(heap, (fa, next(counter), node))
+        if two_level:
+            top = kn
+        fmin = float(np.min(f))
+        if kn > deepest or (kn == deepest and fmin < deepest_cost):
+            deepest, deepest_cost = kn, fmin
+            deepest_node = int(ids[legal[int(np.argmin(f))]])
+        if kn == n_t - 1:
+            goal = int(ids[legal[int(np.argmin(f))]])
+            break
+    if goal is None:
+        return _partial(space, "infeasible", info, deepest_node, deepest, reasons, expanded, generated, phi_s, l_s)
+    phi, l = _trace(space, info, goal, phi_s, l_s)
+    if progress is not None:
+        progress(1.0)
+    return SearchResult("ok", phi, l, expanded, generated)
+
+
+def _trace(space: TrackingSpace, info: dict, node: int, phi_s: float, l_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Follow parents back to the start; returns (phi, l) arrays from the start on."""
+    chain = []
+    while node != _START:
+        chain.append(node)
+        node = info[node][0]
+    chain.reverse()
+    ids = np.asarray(chain, dtype=np.int64)
+    _, i, j = space.unravel(ids)
+    phi = np.concatenate([[phi_s], space.phi[i]])
+    l = np.concatenate([[l_s], space.l[j]])
+    return phi, l
+
+
+def _infeasible(space, k, rc, phi, l, expanded, generated) -> SearchResult:
+    t = float(space.trajectory.t[k])
+    fail = SearchFailure(k, t, rc, failure_message(k, t, rc))
+    return SearchResult("infeasible", np.asarray(phi, float), np.asarray(l, float), expanded, generated, fail)
+
+
+def _partial(space, status, info, node, deepest, reasons, expanded, generated, phi_s, l_s) -> SearchResult:
+    phi, l = _trace(space, info, node, phi_s, l_s)
+    k = min(deepest + 1, space.n_t - 1)
+    rc = {name: int(reasons[k, Reason[name.upper()]]) for name in REASONS}
+    t = float(space.trajectory.t[k])
+    if status == "timeout":
+        msg = f"the planning deadline passed with the search at time step {deepest} (t = {space.trajectory.t[deepest]:.2f} s)"
+    else:
+        msg = failure_message(k, t, rc)
+    return SearchResult(status, phi, l, expanded, generated, SearchFailure(k, t, rc, msg))

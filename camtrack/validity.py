@@ -1,0 +1,128 @@
+"""Legality of configurations and of motions (OMPL's validity checker / motion check).
+
+A configuration (k, phi, l) of the relative configuration-time space is legal (paper
+section 3) iff
+
+1. its parameters are within bounds and the camera disc is inside the workspace
+   (reason ``bounds``);
+2. the camera disc (``camera_radius``) is clear of every motion-blocking obstacle
+   (``collision``);
+3. the visibility cone is clear of every view-blocking obstacle (``occlusion``).
+
+A step between consecutive slices is legal iff the camera's **world-frame** displacement
+is at most ``v_max * dt`` (``speed``): the guide's own motion adds to the relative step,
+so this is checked explicitly rather than assumed from the grid.
+
+Two evaluation modes give identical answers: ``"on_the_fly"`` checks each batch of
+candidates when generated (section 4); ``"table"`` computes a whole time slice's forbidden
+region the first time the search reaches it and looks configurations up afterwards (the
+paper's future work, section 6).
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+import numpy as np
+
+from camtrack.geometry import EPS, cone_triangles, discs_clear, discs_inside, triangles_clear
+from camtrack.scene import Scene
+from camtrack.space import TrackingSpace
+
+__all__ = ["REASONS", "MotionChecker", "Reason", "ValidityChecker"]
+
+
+class Reason(IntEnum):
+    """Why a candidate configuration was rejected (the first failing check, in order)."""
+
+    LEGAL = 0
+    BOUNDS = 1
+    COLLISION = 2
+    OCCLUSION = 3
+    SPEED = 4
+
+
+REASONS = ("bounds", "collision", "occlusion", "speed")
+
+
+class ValidityChecker:
+    """Answers "is this configuration legal, and if not, why".
+
+    Parameters
+    ----------
+    scene : Scene
+    space : TrackingSpace
+    mode : {"on_the_fly", "table"}
+    """
+
+    def __init__(self, scene: Scene, space: TrackingSpace, *, mode: str = "on_the_fly") -> None:
+        if mode not in ("on_the_fly", "table"):
+            raise ValueError(f"unknown legality mode {mode!r}")
+        self.scene = scene
+        self.space = space
+        self.mode = mode
+        self._motion = scene.motion_geometry if scene.motion_obstacles else None
+        self._view = scene.view_geometry if scene.view_obstacles else None
+        self._radius = space.params.camera_radius
+        self._width = space.params.must_see_width
+        self._tables: dict[int, np.ndarray] = {}
+        self.evaluated = 0
+
+    def compute(self, k: int | np.ndarray, phi: np.ndarray, l: np.ndarray) -> np.ndarray:
+        """Reason codes (n,) uint8 for configurations at slice(s) ``k``, computed exactly.
+
+        Parameters
+        ----------
+        k : int or ndarray, shape (n,)
+        phi, l : ndarray, shape (n,)
+        """
+        phi = np.asarray(phi, dtype=float)
+        l = np.asarray(l, dtype=float)
+        n = len(phi)
+        self.evaluated += n
+        codes = np.zeros(n, dtype=np.uint8)
+        cam = self.space.camera_xy(k, phi, l)
+        ok = self.space.in_range(phi, l) & discs_inside(cam, self._radius, self.scene.bounds, margin=EPS)
+        codes[~ok] = Reason.BOUNDS
+        idx = np.nonzero(ok)[0]
+        if self._motion is not None and len(idx):
+            clear = discs_clear(cam[idx], self._radius, self._motion, margin=EPS)
+            codes[idx[~clear]] = Reason.COLLISION
+            idx = idx[clear]
+        if self._view is not None and len(idx):
+            txy = self.space.trajectory.xy
+            target = np.broadcast_to(txy[k], (len(idx), 2)) if np.ndim(k) == 0 else txy[np.asarray(k)[idx]]
+            tri = cone_triangles(cam[idx], target, self._width)
+            clear = triangles_clear(tri, self._view)
+            codes[idx[~clear]] = Reason.OCCLUSION
+        return codes
+
+    def slice_table(self, k: int) -> np.ndarray:
+        """All reason codes of slice ``k``, shape (n_phi * n_l,), computed once."""
+        tab = self._tables.get(k)
+        if tab is None:
+            phi, l = self.space.slice_configs()
+            tab = self.compute(k, phi, l)
+            self._tables[k] = tab
+        return tab
+
+    def grid_reasons(self, k: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """Reason codes of grid nodes (k, i, j); ``i``, ``j`` shape (n,) inside the grid."""
+        sp = self.space
+        if self.mode == "table":
+            return self.slice_table(k)[i * sp.n_l + j]
+        return self.compute(k, sp.phi[i], sp.l[j])
+
+
+class MotionChecker:
+    """Answers "is this step legal": the world-frame speed bound between two slices."""
+
+    def __init__(self, space: TrackingSpace) -> None:
+        self.limit = space.max_step * (1 - 1e-12) - 1e-12
+
+    def displacement(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        d = np.asarray(b) - np.asarray(a)
+        return np.hypot(d[..., 0], d[..., 1])
+
+    def ok(self, displacement: np.ndarray) -> np.ndarray:
+        return np.asarray(displacement) <= self.limit
