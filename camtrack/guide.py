@@ -459,8 +459,14 @@ def _sample(poly: np.ndarray, vidx: np.ndarray, step: float, max_steps: int) -> 
     return s, xy, widx
 
 
-def _headings(poly: np.ndarray, s: np.ndarray, params: Params, dt: float) -> np.ndarray:
-    """Heading per sample (N,): fixed, or the walked segment's direction, rate limited."""
+def _headings(
+    poly: np.ndarray, s: np.ndarray, params: Params, dt: float, initial: float | None = None
+) -> np.ndarray:
+    """Heading per sample (N,): fixed, or the walked segment's direction, rate limited.
+
+    ``initial`` (radians), when given, is the heading of sample 0; the rate limit then
+    applies from sample 1 on.
+    """
     n = len(s)
     if params.guide_heading_deg is not None:
         return np.full(n, _wrap(math.radians(params.guide_heading_deg)))
@@ -468,7 +474,7 @@ def _headings(poly: np.ndarray, s: np.ndarray, params: Params, dt: float) -> np.
     seg = np.hypot(d[:, 0], d[:, 1])
     good = np.nonzero(seg > 0)[0]
     if len(good) == 0:
-        return np.zeros(n)
+        return np.full(n, _wrap(0.0 if initial is None else initial))
     ang = np.arctan2(d[good, 1], d[good, 0])
     cum_good = np.concatenate([[0.0], np.cumsum(seg)])[good]  # start arc of each real segment
     # the segment being walked at s: the last real segment starting at or before s
@@ -476,9 +482,10 @@ def _headings(poly: np.ndarray, s: np.ndarray, params: Params, dt: float) -> np.
     want = ang[k].tolist()
     lim = math.radians(params.max_turn_rate_deg) * dt
     out = [0.0] * n
-    th = want[0]
+    th = want[0] if initial is None else float(initial)
+    out[0] = th
     two_pi = 2.0 * math.pi
-    for i in range(n):
+    for i in range(0 if initial is None else 1, n):
         diff = (want[i] - th + math.pi) % two_pi - math.pi
         if diff > lim:
             diff = lim
@@ -489,7 +496,8 @@ def _headings(poly: np.ndarray, s: np.ndarray, params: Params, dt: float) -> np.
     return _wrap(np.asarray(out))
 
 
-def _wrap(a):
+def _wrap(a: float | np.ndarray) -> np.ndarray:
+    """Angles (any shape) wrapped to ``[-pi, pi)``."""
     return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
 
 
@@ -500,6 +508,7 @@ def plan_guide(
     params: Params,
     *,
     deadline: float | None = None,
+    initial_heading: float | None = None,
 ) -> GuidePath:
     """Plan the guide's collision-free, time-sampled path through ``waypoints`` in order.
 
@@ -519,6 +528,11 @@ def plan_guide(
         ``max_steps``.
     deadline : float, optional
         A :func:`time.monotonic` value after which planning stops.
+    initial_heading : float, optional
+        Heading (radians) of the first sample, e.g. the guide's current heading when a
+        tour is replanned mid-way; the heading then turns toward the path direction at
+        the rate limit. Ignored when ``params.guide_heading_deg`` fixes the heading.
+        Default: the first segment's direction.
 
     Returns
     -------
@@ -551,5 +565,7 @@ def plan_guide(
         i = int(np.argmax(gaps))
         raise GuideError(f"waypoints[{i}]", f"the sampled path misses waypoint {i} by {gaps[i]:.3g}")
     t = np.arange(len(s)) * dt
-    theta = _headings(poly, s, params, dt)
+    if initial_heading is not None and not math.isfinite(initial_heading):
+        raise GuideError("initial_heading", f"must be finite, got {initial_heading!r}")
+    theta = _headings(poly, s, params, dt, initial_heading)
     return GuidePath(t, xy, theta, poly, widx, planner.expanded)

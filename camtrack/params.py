@@ -111,7 +111,7 @@ class Params:
     dp: float | None = None
     grid: tuple[int, int] = (128, 128)
     waypoint_tolerance: float = 1.0
-    max_turn_rate_deg: float = 30.0
+    max_turn_rate_deg: float = 20.0
     guide_heading_deg: float | None = None
     queue: str = "two_level"
     smoothing: bool = True

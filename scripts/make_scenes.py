@@ -108,6 +108,89 @@ def paper_scene(name: str, desc: str, wps: list[list[float]], length: float, n_o
     raise SystemExit(f"no feasible seed for {name}")
 
 
+def _box(oid, x0, y0, x1, y1, blocks="both", height=3.0, kind=None):
+    d = {"id": oid, "polygon": [[x0, y0], [x1, y0], [x1, y1], [x0, y1]], "blocks": blocks, "height": height}
+    if kind:
+        d["kind"] = kind
+    return d
+
+
+def factory_scene() -> dict:
+    """A virtual factory hall, the paper's motivating application (section 1)."""
+    obs = []
+    # machine rows (presses, CNC cells): block motion and view
+    for i, x in enumerate(range(14, 90, 16)):
+        obs.append(_box(f"press-{i + 1}", x, 52, x + 8, 60, height=4.0, kind="machine"))
+        obs.append(_box(f"cnc-{i + 1}", x + 2, 20, x + 8, 26, height=3.0, kind="machine"))
+    # conveyor lines: low, block motion only (one sees over them)
+    obs.append(_box("conveyor-north", 10, 44, 74, 45.5, blocks="motion", height=1.0, kind="conveyor"))
+    obs.append(_box("conveyor-south", 40, 33, 104, 34.5, blocks="motion", height=1.0, kind="conveyor"))
+    # glass-walled control room (motion only), door gap on its south side
+    x0, y0, x1, y1, t = 86, 62, 112, 76, 0.3
+    obs += [
+        _box("control-glass-n", x0, y1 - t, x1, y1, blocks="motion", height=3.0, kind="glass"),
+        _box("control-glass-w", x0, y0, x0 + t, y1 - t, blocks="motion", height=3.0, kind="glass"),
+        _box("control-glass-e", x1 - t, y0, x1, y1 - t, blocks="motion", height=3.0, kind="glass"),
+        _box("control-glass-s1", x0 + t, y0, 100, y0 + t, blocks="motion", height=3.0, kind="glass"),
+        _box("control-glass-s2", 108, y0, x1 - t, y0 + t, blocks="motion", height=3.0, kind="glass"),
+        _box("control-desk", 90, 70, 100, 72, blocks="motion", height=1.0, kind="desk"),
+    ]
+    # tall storage racks along the west wall
+    for i, y in enumerate(range(8, 70, 14)):
+        obs.append(_box(f"rack-{i + 1}", 2, y, 5, y + 9, height=6.0, kind="rack"))
+    # support pillars
+    for i, (x, y) in enumerate([(30, 48.5), (62, 48.5), (94, 29), (46, 76), (70, 8)]):
+        obs.append(_box(f"pillar-{i + 1}", x - 0.6, y - 0.6, x + 0.6, y + 0.6, height=8.0, kind="pillar"))
+    return {
+        "schema": "camtrack.scene/1", "name": "Virtual factory", "units": "m",
+        "description": "A factory hall: machine rows, conveyor lines one sees over, and a glass-walled control room "
+                       "that blocks motion only.",
+        "bounds": [0, 0, 120, 80],
+        "obstacles": obs,
+        "tour": {"waypoints": [[12, 38], [58, 39], [104, 39], [104, 56], [104, 69], [70, 68], [20, 68]]},
+    }
+
+
+def museum_scene() -> dict:
+    """A museum: three rooms joined by wide doorways, pillars, and hanging banners that
+    block only the view."""
+    obs = []
+    t = 0.6
+    # interior walls with doorways (x = 44 and x = 86), and a north-south split in room 3
+    obs += [
+        _box("wall-a-south", 44, 0, 44 + t, 30, height=5.0, kind="wall"),
+        _box("wall-a-north", 44, 44, 44 + t, 96, height=5.0, kind="wall"),
+        _box("wall-b-south", 86, 0, 86 + t, 52, height=5.0, kind="wall"),
+        _box("wall-b-north", 86, 66, 86 + t, 96, height=5.0, kind="wall"),
+    ]
+    # pillars in the great hall
+    for i, (x, y) in enumerate([(20, 24), (20, 72), (64, 20), (64, 76)]):
+        obs.append(_box(f"pillar-{i + 1}", x - 1, y - 1, x + 1, y + 1, height=5.0, kind="pillar"))
+    # hanging banners: block the view only (one walks under them)
+    obs += [
+        _box("banner-1", 10, 86, 30, 86.4, blocks="view", height=4.5, kind="banner"),
+        _box("banner-2", 56, 8, 72, 8.4, blocks="view", height=4.5, kind="banner"),
+        _box("banner-3", 100, 88, 118, 88.4, blocks="view", height=4.5, kind="banner"),
+    ]
+    # glass display cases: block motion only
+    obs += [
+        _box("vitrine-1", 58, 44, 70, 50, blocks="motion", height=1.2, kind="vitrine"),
+        _box("vitrine-2", 100, 20, 112, 26, blocks="motion", height=1.2, kind="vitrine"),
+        _box("vitrine-3", 104, 70, 116, 76, blocks="motion", height=1.2, kind="vitrine"),
+    ]
+    # statues on plinths
+    obs += [_box("statue-1", 24, 46, 28, 50, height=2.5, kind="statue"),
+            _box("statue-2", 108, 46, 112, 50, height=2.5, kind="statue")]
+    return {
+        "schema": "camtrack.scene/1", "name": "Museum", "units": "m",
+        "description": "Three galleries joined by doorways, with pillars, glass display cases, and hanging banners "
+                       "that block only the view.",
+        "bounds": [0, 0, 128, 96],
+        "obstacles": obs,
+        "tour": {"waypoints": [[8, 40], [34, 38], [56, 37], [76, 56], [96, 59], [120, 58], [112, 36]]},
+    }
+
+
 def main() -> None:
     out = ROOT / "scenes"
     out.mkdir(exist_ok=True)
@@ -119,6 +202,10 @@ def main() -> None:
             "Paper figure 4", "The setting of Li & Yu's figure 4: 128 x 128 clutter, a longer sideways tour, 515 steps.",
             [[6, 104], [64, 114], [118, 100], [96, 70], [30, 80], [12, 110]], 257.0, 70, 400),
     }
+    for sid, doc in (("factory", factory_scene()), ("museum", museum_scene())):
+        if not _check(doc):
+            raise SystemExit(f"{sid} does not plan ok under every weighting case")
+        docs[sid] = doc
     for sid, doc in docs.items():
         (out / f"{sid}.json").write_text(json.dumps(doc, indent=1) + "\n")
         print("wrote", sid)

@@ -11,9 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from camtrack.scene.model import SceneError
+from camtrack.scene.model import Scene, SceneError
+from camtrack.scene.raster import occupancy_to_obstacles, raster_bounds
 
-__all__ = ["MovingAIMap", "read_movingai_map"]
+__all__ = ["MovingAIMap", "movingai_to_scene", "read_movingai_map"]
 
 _PASSABLE = frozenset(".GS")
 _BLOCKED = frozenset("@OT")
@@ -94,3 +95,55 @@ def read_movingai_map(text: str, *, where: str = "map") -> MovingAIMap:
             elif ch not in _BLOCKED:
                 raise SceneError(f"{where} row {r} column {c}", f"unknown cell character {ch!r}")
     return MovingAIMap(passable, water)
+
+
+def movingai_to_scene(text: str, *, name: str, cell_size: float = 1.0, where: str | None = None) -> Scene:
+    """Import a MovingAI ``.map`` as a :class:`Scene`.
+
+    Cell (row r, column c) of the file covers ``x in [c, c + 1) * cell_size`` and
+    ``y in [H - 1 - r, H - r) * cell_size``: the file's first map row is the top. A
+    MovingAI ``.scen`` start ``(sx, sy)`` is therefore the scene point
+    ``((sx + 0.5) * cell_size, (H - sy - 0.5) * cell_size)``.
+
+    Parameters
+    ----------
+    text : str
+        The file's text.
+    name : str
+        Scene name.
+    cell_size : float
+        Side of one cell in scene units, > 0.
+    where : str, optional
+        Prefix for error locations (defaults to ``name``).
+
+    Returns
+    -------
+    Scene
+        Bounds ``[0, 0, W * cell_size, H * cell_size]``; blocked cells (``@ O T``) as
+        obstacles ``blocks="both"`` (ids ``blocked-k``), water (``W``) as obstacles
+        ``blocks="motion"``, kind ``"water"`` (ids ``water-k``). No tour.
+
+    Raises
+    ------
+    SceneError
+        For a malformed map (see :func:`read_movingai_map`) or a bad ``cell_size``.
+    """
+    if not isinstance(name, str):
+        raise SceneError("name", "must be a string")
+    if isinstance(cell_size, bool) or not isinstance(cell_size, (int, float)) or not (
+        np.isfinite(cell_size) and cell_size > 0
+    ):
+        raise SceneError("cell_size", f"must be a finite number > 0, got {cell_size!r}")
+    m = read_movingai_map(text, where=where or name or "map")
+    blocked = ~m.passable & ~m.water
+    common = dict(origin=(0.0, 0.0), resolution=float(cell_size), row0_is_top=True)
+    obstacles = occupancy_to_obstacles(blocked, blocks="both", id_prefix="blocked", **common)
+    obstacles += occupancy_to_obstacles(m.water, blocks="motion", id_prefix="water", kind="water", **common)
+    scene = Scene(
+        name=name,
+        bounds=raster_bounds(m.passable.shape, origin=(0.0, 0.0), resolution=float(cell_size)),
+        obstacles=tuple(obstacles),
+        description=f"MovingAI grid map, {m.width} x {m.height} cells of {cell_size:g}",
+    )
+    scene.validate()
+    return scene

@@ -1,0 +1,190 @@
+"""Load a scene from any supported file, on disk or in memory.
+
+Formats, chosen by extension and then by content:
+
+- ``.json``: a ``camtrack.scene/1`` document if it has ``schema`` or ``bounds``; GeoJSON
+  if ``type`` is ``FeatureCollection`` (or ``Feature``); a HouseExpo plan if it has
+  ``verts``.
+- ``.geojson``: GeoJSON (camtrack or WRLD indoor dialect).
+- ``.yaml`` / ``.yml``: a ROS map_server map; the YAML names its image.
+- ``.map``: a MovingAI grid.
+- anything else: sniffed (a JSON object as for ``.json``, ``type octile`` as ``.map``).
+
+Text must be UTF-8 (a BOM is accepted). Only JSON and safe YAML parsers are used:
+nothing is unpickled or evaluated.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path, PurePosixPath, PureWindowsPath
+from typing import Any
+
+from camtrack.scene.geojson import geojson_to_scene
+from camtrack.scene.houseexpo import houseexpo_to_scene
+from camtrack.scene.model import Scene, SceneError
+from camtrack.scene.movingai import movingai_to_scene
+from camtrack.scene.ros import parse_ros_yaml, ros_map_to_scene
+
+__all__ = ["MAX_FILE_BYTES", "load_scene", "parse_scene_bytes"]
+
+MAX_FILE_BYTES = 256 * 1024 * 1024
+_JSON_EXT = (".json",)
+_GEOJSON_EXT = (".geojson",)
+_YAML_EXT = (".yaml", ".yml")
+_MAP_EXT = (".map",)
+_IMAGE_EXT = (".pgm", ".png", ".bmp", ".gif", ".tif", ".tiff", ".jpg", ".jpeg")
+
+
+def _basename(name: str) -> str:
+    """Last path component, whether the name uses / or \\ separators."""
+    return PureWindowsPath(PurePosixPath(name).name).name
+
+
+def _stem(filename: str) -> str:
+    base = _basename(filename)
+    return base.rsplit(".", 1)[0] if "." in base else base
+
+
+def _decode(filename: str, data: bytes) -> str:
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise SceneError(
+            filename, f"not UTF-8 text (invalid byte 0x{data[e.start]:02x} at offset {e.start})"
+        ) from None
+    return text[1:] if text.startswith("\ufeff") else text
+
+
+def _parse_json(filename: str, text: str) -> Any:
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise SceneError(filename, f"invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
+    except RecursionError:
+        raise SceneError(filename, "invalid JSON: nested too deeply") from None
+
+
+def _json_to_scene(filename: str, doc: Any, *, geojson_only: bool = False) -> Scene:
+    name = _stem(filename)
+    if not isinstance(doc, dict):
+        raise SceneError(filename, f"expected a JSON object, got {type(doc).__name__}")
+    if not geojson_only and ("schema" in doc or "bounds" in doc):
+        return Scene.from_dict(doc)
+    if geojson_only or doc.get("type") in ("FeatureCollection", "Feature"):
+        return geojson_to_scene(doc, name=doc.get("name") if isinstance(doc.get("name"), str) else name)
+    if "verts" in doc:
+        return houseexpo_to_scene(doc)
+    raise SceneError(
+        filename,
+        "unknown JSON scene format: expected a camtrack.scene/1 document ('schema' / 'bounds'), "
+        "a GeoJSON FeatureCollection or a HouseExpo plan ('verts')",
+    )
+
+
+def parse_scene_bytes(filename: str, data: bytes, *, extra_files: dict[str, bytes] | None = None) -> Scene:
+    """Parse an uploaded scene file held in memory.
+
+    Parameters
+    ----------
+    filename : str
+        The upload's name; its extension picks the format (see the module docstring).
+    data : bytes
+        The file's content.
+    extra_files : dict of str to bytes, optional
+        Companion files by name, e.g. the image a ROS YAML names (looked up by
+        basename).
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    SceneError
+        For non-UTF-8 text, invalid JSON or YAML, an unknown format, a missing companion
+        file or any importer error; the location names the file.
+    """
+    if not isinstance(filename, str):
+        raise SceneError("filename", "must be a string")
+    if not isinstance(data, (bytes, bytearray, memoryview)):
+        raise SceneError(filename, f"expected bytes, got {type(data).__name__}")
+    data = bytes(data)
+    if len(data) > MAX_FILE_BYTES:
+        raise SceneError(filename, f"file of {len(data)} bytes exceeds the limit of {MAX_FILE_BYTES} bytes")
+    ext = PurePosixPath(_basename(filename)).suffix.lower()
+    try:
+        return _dispatch(filename, ext, data, extra_files or {})
+    except SceneError as e:
+        if e.where.startswith(filename) or e.where.startswith(_basename(filename)):
+            raise
+        raise SceneError(f"{_basename(filename)}: {e.where}" if e.where else _basename(filename), e.message) from None
+
+
+def _dispatch(filename: str, ext: str, data: bytes, extra: dict[str, bytes]) -> Scene:
+    base = _basename(filename)
+    if ext in _IMAGE_EXT:
+        raise SceneError(base, "a map image alone is not a scene: upload the ROS map YAML that names it")
+    text = _decode(base, data)
+    if ext in _JSON_EXT or ext in _GEOJSON_EXT:
+        return _json_to_scene(base, _parse_json(base, text), geojson_only=ext in _GEOJSON_EXT)
+    if ext in _YAML_EXT:
+        return _ros_from_memory(base, text, extra)
+    if ext in _MAP_EXT:
+        return movingai_to_scene(text, name=_stem(base), where=base)
+    # unknown extension: sniff
+    head = text.lstrip()
+    if head.startswith("{"):
+        return _json_to_scene(base, _parse_json(base, text))
+    if head.startswith("type ") and "\nmap" in text:
+        return movingai_to_scene(text, name=_stem(base), where=base)
+    if head.startswith("image:") or "\nimage:" in text:
+        return _ros_from_memory(base, text, extra)
+    raise SceneError(
+        base,
+        "unknown scene format: expected .json (camtrack.scene/1, GeoJSON, HouseExpo), .geojson, "
+        ".yaml/.yml (ROS map) or .map (MovingAI)",
+    )
+
+
+def _ros_from_memory(base: str, text: str, extra: dict[str, bytes]) -> Scene:
+    meta = parse_ros_yaml(text, where=f"{base} yaml")
+    want = _basename(meta["image"])
+    by_base = {_basename(k): v for k, v in extra.items()}
+    if want not in by_base:
+        have = ", ".join(sorted(by_base)) or "none"
+        raise SceneError(f"{base} yaml.image", f"image {want!r} not among the uploaded files ({have})")
+    return ros_map_to_scene(text, by_base[want], name=_stem(base), where=base)
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Load a scene file from disk (format by extension, then by content).
+
+    A ROS YAML's image is read relative to the YAML's folder.
+
+    Raises
+    ------
+    SceneError
+        As :func:`parse_scene_bytes`, or when the file cannot be read.
+    """
+    p = Path(path)
+    try:
+        size = p.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise SceneError(str(p), f"file of {size} bytes exceeds the limit of {MAX_FILE_BYTES} bytes")
+        data = p.read_bytes()
+    except OSError as e:
+        raise SceneError(str(p), f"cannot read: {e.strerror or e}") from None
+    extra: dict[str, bytes] = {}
+    if p.suffix.lower() in _YAML_EXT:
+        try:
+            meta = parse_ros_yaml(_decode(p.name, data), where=f"{p.name} yaml")
+        except SceneError:
+            meta = None  # let parse_scene_bytes report it with the file's name
+        if meta is not None:
+            img = p.parent / meta["image"]
+            try:
+                extra[_basename(meta["image"])] = img.read_bytes()
+            except OSError as e:
+                raise SceneError(f"{p.name} yaml.image", f"cannot read image {str(img)!r}: {e.strerror or e}") from None
+    return parse_scene_bytes(p.name, data, extra_files=extra)
