@@ -30,11 +30,12 @@ from camtrack.cost import CostModel
 from camtrack.space import NEIGHBOUR_OFFSETS, TrackingSpace
 from camtrack.validity import REASONS, MotionChecker, Reason, ValidityChecker
 
-__all__ = ["SearchFailure", "SearchResult", "best_first_search", "reason_counts"]
+__all__ = ["SearchFailure", "SearchResult", "SingleQueue", "TwoLevelQueue", "best_first_search", "reason_counts"]
 
 _DI = NEIGHBOUR_OFFSETS[:, 0]
 _DJ = NEIGHBOUR_OFFSETS[:, 1]
-_START = -1
+_START = -1  # a given (possibly off-grid) start configuration
+_ROOT = -2  # the parent of the first configuration of a path
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,54 @@ class SearchResult:
     generated: int
     failure: SearchFailure | None = None
     extra: dict = field(default_factory=dict)
+
+
+class TwoLevelQueue:
+    """Section 4's OPEN list: one binary heap per time index; FIRST takes the cheapest
+    entry of the deepest non-empty bucket. Ties pop in insertion order (a counter)."""
+
+    def __init__(self, n_slices: int) -> None:
+        self._buckets: list[list] = [[] for _ in range(n_slices)]
+        self._top = -1
+        self._counter = itertools.count()
+        self._size = 0
+
+    def __len__(self) -> int:
+        return self._size
+
+    def push(self, k: int, f: float, node: int) -> None:
+        heapq.heappush(self._buckets[k], (f, next(self._counter), node))
+        if k > self._top:
+            self._top = k
+        self._size += 1
+
+    def pop(self) -> tuple[int, float, int]:
+        """Remove and return ``(k, f, node)``; raises IndexError when empty."""
+        while self._top >= 0 and not self._buckets[self._top]:
+            self._top -= 1
+        if self._top < 0:
+            raise IndexError("pop from an empty queue")
+        f, _, node = heapq.heappop(self._buckets[self._top])
+        self._size -= 1
+        return self._top, f, node
+
+
+class SingleQueue:
+    """One binary heap on the full eq. (1) cost; ties pop in insertion order."""
+
+    def __init__(self, n_slices: int = 0) -> None:
+        self._heap: list = []
+        self._counter = itertools.count()
+
+    def __len__(self) -> int:
+        return len(self._heap)
+
+    def push(self, k: int, f: float, node: int) -> None:
+        heapq.heappush(self._heap, (f, next(self._counter), k, node))
+
+    def pop(self) -> tuple[int, float, int]:
+        f, _, k, node = heapq.heappop(self._heap)
+        return k, f, node
 
 
 def reason_counts(codes: np.ndarray) -> dict[str, int]:
@@ -144,63 +193,53 @@ def best_first_search(
     ss = space.slice_size
     reasons = np.zeros((n_t, 5), dtype=np.int64)
 
-    # ---- the start configuration
+    # ---- the start: a given configuration, or every legal one of the first slice
+    visited = np.zeros(n_t * ss, dtype=bool)
+    # node -> (parent, camera x, camera y); nodes are flat grid ids, a given start is _START
+    info: dict[int, tuple[int, float, float]] = {}
+    open_list = TwoLevelQueue(n_t) if queue == "two_level" else SingleQueue(n_t)
     if start is not None:
         phi_s, l_s = float(start[0]), float(start[1])
         code = checker.compute(0, np.array([phi_s]), np.array([l_s]))
         if code[0] != Reason.LEGAL:
-            rc = reason_counts(code)
-            return _infeasible(space, 0, rc, [], [], 0, 1)
+            return _infeasible(space, 0, reason_counts(code), [], [], 0, 1)
         i_s, j_s = space.nearest_index(phi_s, l_s)
+        sxy = space.camera_xy(0, np.array([phi_s]), np.array([l_s]))[0]
+        info[_START] = (_ROOT, float(sxy[0]), float(sxy[1]))
+        open_list.push(0, 0.0, _START)
+        deepest_node = _START
+        generated = 1
     else:
+        # Section 3 starts from one configuration q_i; without one we take the cheapest
+        # legal configuration of the first slice, and keep the others in OPEN so that the
+        # search stays complete over the grid if that start leads nowhere.
+        phi_s = l_s = float("nan")
+        i_s = j_s = 0
         phi0, l0 = space.slice_configs()
         codes = checker.compute(0, phi0, l0)
         legal = np.nonzero(codes == Reason.LEGAL)[0]
         if len(legal) == 0:
             return _infeasible(space, 0, reason_counts(codes), [], [], 0, len(codes))
+        visited[:ss] = True
         c0 = cost.node_cost(0, phi0[legal], l0[legal], 0.0)
-        best = int(legal[np.argmin(c0)])
-        i_s, j_s = divmod(best, n_l)
-        phi_s, l_s = float(space.phi[i_s]), float(space.l[j_s])
-    start_xy = space.camera_xy(0, np.array([phi_s]), np.array([l_s]))[0]
+        xy0 = space.camera_xy(0, phi0[legal], l0[legal])
+        for a, node in enumerate(legal.tolist()):
+            info[node] = (_ROOT, float(xy0[a, 0]), float(xy0[a, 1]))
+            open_list.push(0, float(c0[a]), node)
+        deepest_node = int(legal[int(np.argmin(c0))])
+        generated = len(codes)
     if n_t == 1:
-        return SearchResult("ok", np.array([phi_s]), np.array([l_s]), 0, 1)
-
-    visited = np.zeros(n_t * ss, dtype=bool)
-    if start is None:
-        visited[i_s * n_l + j_s] = True
-    # node -> (parent, camera x, camera y); nodes are flat grid ids, the start is _START
-    info: dict[int, tuple[int, float, float]] = {_START: (_START, float(start_xy[0]), float(start_xy[1]))}
-    counter = itertools.count()
-    two_level = queue == "two_level"
-    buckets: list[list] = [[] for _ in range(n_t)] if two_level else []
-    heap: list = []
-    top = 0
-    if two_level:
-        buckets[0].append((0.0, next(counter), _START))
-    else:
-        heap.append((0.0, next(counter), _START))
-    deepest, deepest_cost, deepest_node = 0, 0.0, _START
+        phi, l = _trace(space, info, deepest_node, phi_s, l_s)
+        return SearchResult("ok", phi, l, 0, generated)
+    deepest, deepest_cost = 0, float("inf")
     expanded = 0
-    generated = 1
     phi_grid, l_grid = space.phi, space.l
     limit = motion.limit
     goal: int | None = None
 
-    while True:
-        # ---- FIRST
-        if two_level:
-            while top >= 0 and not buckets[top]:
-                top -= 1
-            if top < 0:
-                break
-            _, _, q = heapq.heappop(buckets[top])
-            k = top
-        else:
-            if not heap:
-                break
-            _, _, q = heapq.heappop(heap)
-            k = 0 if q == _START else q // ss
+    push = open_list.push
+    while open_list:
+        k, _, q = open_list.pop()  # FIRST
         expanded += 1
         if (expanded & 255) == 0:
             if deadline is not None and time.monotonic() > deadline:
@@ -243,12 +282,7 @@ def best_first_search(
         for a, fa in zip(legal.tolist(), f.tolist()):
             node = int(ids[a])
             info[node] = (q, float(cam[a, 0]), float(cam[a, 1]))
-            if two_level:
-                heapq.heappush(buckets[kn], (fa, next(counter), node))
-            else:
-                heapq.heappush(heap, (fa, next(counter), node))
-        if two_level:
-            top = kn
+            push(kn, fa, node)
         fmin = float(np.min(f))
         if kn > deepest or (kn == deepest and fmin < deepest_cost):
             deepest, deepest_cost = kn, fmin
@@ -265,17 +299,20 @@ def best_first_search(
 
 
 def _trace(space: TrackingSpace, info: dict, node: int, phi_s: float, l_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """Follow parents back to the start; returns (phi, l) arrays from the start on."""
+    """Follow parents back to the root; returns (phi, l) arrays from the start on."""
     chain = []
-    while node != _START:
+    while node != _ROOT:
         chain.append(node)
         node = info[node][0]
     chain.reverse()
+    head_phi: list[float] = []
+    head_l: list[float] = []
+    if chain and chain[0] == _START:
+        chain = chain[1:]
+        head_phi, head_l = [phi_s], [l_s]
     ids = np.asarray(chain, dtype=np.int64)
     _, i, j = space.unravel(ids)
-    phi = np.concatenate([[phi_s], space.phi[i]])
-    l = np.concatenate([[l_s], space.l[j]])
-    return phi, l
+    return np.concatenate([head_phi, space.phi[i]]), np.concatenate([head_l, space.l[j]])
 
 
 def _infeasible(space, k, rc, phi, l, expanded, generated) -> SearchResult:

@@ -191,6 +191,27 @@ def museum_scene() -> dict:
     }
 
 
+def westport_scene() -> dict:
+    """A real floor plan: WRLD's Westport House ground floor (CC-BY-4.0), imported from
+    GeoJSON (CRS84, projected to metres). Its scale wants view distances of metres, so the
+    tour carries parameter overrides."""
+    from camtrack.scene.loaders import load_scene
+
+    src = ROOT / "tests" / "data" / "wrld_westport_house" / "westport-house-floor-gf.geojson"
+    scene = load_scene(src)
+    doc = scene.to_dict()
+    doc["name"] = "Westport House (imported)"
+    doc["description"] = ("A real floor plan imported from GeoJSON: WRLD's Westport House ground floor "
+                          "(wrld3d/wrld-indoor-maps-api, CC-BY-4.0), a tour of the great hall.")
+    doc["source"] = "wrld3d/wrld-indoor-maps-api @ fbe91a09bac4, examples/westport-house (CC-BY-4.0)"
+    doc["tour"] = {
+        "waypoints": [[24.0, 34.0], [50.0, 38.5], [51.0, 45.0], [28.0, 46.0], [30.0, 40.0]],
+        "params": {"l_min": 2.0, "l0": 4.0, "l_max": 8.0, "v_max": 2.0, "camera_radius": 0.25,
+                   "guide_radius": 0.3, "must_see_width": 0.6, "waypoint_tolerance": 0.5},
+    }
+    return doc
+
+
 def main() -> None:
     out = ROOT / "scenes"
     out.mkdir(exist_ok=True)
@@ -202,7 +223,7 @@ def main() -> None:
             "Paper figure 4", "The setting of Li & Yu's figure 4: 128 x 128 clutter, a longer sideways tour, 515 steps.",
             [[6, 104], [64, 114], [118, 100], [96, 70], [30, 80], [12, 110]], 257.0, 70, 400),
     }
-    for sid, doc in (("factory", factory_scene()), ("museum", museum_scene())):
+    for sid, doc in (("factory", factory_scene()), ("museum", museum_scene()), ("westport", westport_scene())):
         if not _check(doc):
             raise SystemExit(f"{sid} does not plan ok under every weighting case")
         docs[sid] = doc

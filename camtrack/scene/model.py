@@ -31,6 +31,7 @@ __all__ = [
 ]
 
 SCENE_SCHEMA = "camtrack.scene/1"
+_CORE_KEYS = frozenset({"schema", "name", "units", "bounds", "obstacles", "tour", "description"})
 BLOCKS = ("both", "motion", "view")
 
 
@@ -225,7 +226,8 @@ class Scene:
 
     # ------------------------------------------------------------------ documents
     def to_dict(self) -> dict[str, Any]:
-        d: dict[str, Any] = {
+        d: dict[str, Any] = {k: v for k, v in self.extra.items() if k not in _CORE_KEYS}
+        d |= {
             "schema": SCENE_SCHEMA,
             "name": self.name,
             "units": self.units,
@@ -236,7 +238,6 @@ class Scene:
             d["description"] = self.description
         if self.tour is not None:
             d["tour"] = self.tour.to_dict()
-        d.update(self.extra)
         return d
 
     @cached_property
@@ -333,7 +334,8 @@ class Scene:
             raise SceneError("units", "must be a string")
         if not isinstance(description, str):
             raise SceneError("description", "must be a string")
-        scene = cls(name, bounds, tuple(obstacles), tour, units, description)
+        extra = {k: v for k, v in doc.items() if k not in _CORE_KEYS}
+        scene = cls(name, bounds, tuple(obstacles), tour, units, description, extra)
         scene.validate()
         return scene
 
@@ -411,6 +413,9 @@ def _check_ring(ring: np.ndarray, where: str) -> None:
     distinct = np.unique(ring, axis=0)
     if len(ring) < 3 or len(distinct) < 3:
         raise SceneError(where, f"a polygon ring needs at least 3 distinct vertices, has {len(distinct)}")
+    centred = distinct - distinct.mean(axis=0)
+    if np.linalg.matrix_rank(centred, tol=1e-12 * max(1.0, float(np.abs(distinct).max()))) < 2:
+        raise SceneError(where, "zero area: the vertices are collinear")
     ls = shapely.LinearRing(ring)
     if not ls.is_simple:
         # find the first pair of non-adjacent edges that cross, to name the vertex

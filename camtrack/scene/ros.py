@@ -28,7 +28,7 @@ import yaml
 from camtrack.scene.model import Scene, SceneError
 from camtrack.scene.raster import occupancy_to_obstacles, raster_bounds
 
-__all__ = ["MAX_PIXELS", "load_ros_map", "read_pgm", "ros_map_to_scene"]
+__all__ = ["MAX_PIXELS", "classify", "load_ros_map", "parse_ros_yaml", "read_pgm", "ros_map_to_scene"]
 
 MAX_PIXELS = 64 * 1024 * 1024
 _MODES = ("trinary", "scale", "raw")

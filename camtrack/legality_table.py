@@ -1,0 +1,322 @@
+"""Whole-slice legality of the configuration-time space, fast and exact (paper section 6).
+
+The paper's future work (section 6) is to "compute the forbidden regions in the
+configuration-time space in a pre-processing step and check for legality of a
+configuration in a lookup table". :class:`SliceLegality` does this lazily, a block of time
+slices at a time, and returns exactly the reason codes that
+:meth:`camtrack.validity.ValidityChecker.compute` returns, configuration for configuration.
+
+How it stays exact while avoiding most polygon tests
+----------------------------------------------------
+A per-scene *conservative raster* (:class:`ClearanceRaster`) stores, at the centre ``c``
+of every cell of side ``s``, the signed distance ``F(c)`` to the obstacle geometry
+(negative inside), computed exactly with shapely and clipped to ``[-cap, cap]``. For any
+point ``p`` of the cell, ``|p - c| <= s / sqrt(2) =: hd`` so ``F(c) - hd <= F(p) <=
+F(c) + hd``. That turns into three verdicts per cell and test radius ``R``:
+
+- *surely clear*: ``F(c) - hd > R + tol`` (every point of the cell is further than ``R``);
+- *surely hit*: ``F(c) + hd < R - tol`` (``R > 0``), resp. ``< -tol`` (inside, ``R = 0``);
+- *ambiguous*: anything else.
+
+1. **Collision** (camera disc of radius ``r``, tested as ``dwithin(r + EPS)``): the cell
+   under the camera centre decides; ambiguous cameras get the exact shapely test.
+2. **Occlusion** (the visibility cone, spec "visibility cone"): the cone of a
+   configuration ``(phi, l)`` is the triangle with apex ``C = T + l u`` (``u`` the unit
+   vector of bearing ``theta + pi + phi``) and base of half-width ``h`` centred on the
+   target ``T``. Sample its axis at ``a_m = T + m delta u``. Every point of the triangle
+   projects onto the axis at some ``s`` in ``[0, l]`` and lies within ``h`` of it, so it
+   is within ``rho = sqrt(delta^2 / 4 + h^2)`` of the sample ``m = round(s / delta)``.
+   Hence the cone is *surely clear* if every sample ``m <= round(l / delta)`` lies in a
+   cell that is surely clear at radius ``rho``; it is *surely blocked* if some sample
+   with ``m delta <= l`` lies in a cell surely inside an obstacle (the axis is part of the
+   closed triangle). All configurations of one ``phi`` share the ray, so one pass of
+   first-index searches over the ray decides every ``l`` at once. Ambiguous cones get
+   the exact shapely test.
+
+The raster never decides a borderline case: those go to the same shapely predicates
+:meth:`~camtrack.validity.ValidityChecker.compute` uses, so the table's reason codes are
+identical to the exact ones (tested on every node of many slices of every bundled scene
+and of random scenes), and every plan is still checked exactly by
+:func:`camtrack.validate.validate_plan`.
+
+Rasters are cached per scene (by content hash) and raster parameters, so interactive
+replanning on one scene pays the preprocessing once.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from camtrack.geometry import EPS, cone_triangles, discs_clear, discs_inside, triangles_clear
+
+__all__ = ["ClearanceRaster", "SliceLegality", "clearance_raster"]
+
+# Codes of the per-cell verdict rasters.
+_AMBIGUOUS = np.uint8(0)
+_CLEAR = np.uint8(1)
+_HIT = np.uint8(2)
+
+#: Absolute tolerance (scene units) kept between a raster bound and a decision threshold:
+#: far above the rounding error of the distances and positions involved.
+TOL = 1e-7
+
+# Reason codes (mirrors camtrack.validity.Reason without importing it: no cycle).
+_LEGAL, _BOUNDS, _COLLISION, _OCCLUSION = 0, 1, 2, 3
+
+_CACHE: OrderedDict = OrderedDict()
+_CACHE_SIZE = 16
+
+
+@dataclass(frozen=True, eq=False)
+class ClearanceRaster:
+    """Signed, clipped distance to a geometry at the cell centres of a regular grid.
+
+    Attributes
+    ----------
+    x0, y0 : float
+        World position of the lower-left corner of cell (0, 0).
+    cell : float
+        Side ``s`` of a cell.
+    field : ndarray, shape (ny, nx), float64
+        ``F(c)``: distance from the cell centre to the geometry, negated inside it,
+        clipped to ``[-cap, cap]`` (exact inside that range).
+    cap : float
+    """
+
+    x0: float
+    y0: float
+    cell: float
+    field: np.ndarray
+    cap: float
+
+    @property
+    def half_diagonal(self) -> float:
+        return self.cell * math.sqrt(0.5) * (1 + 1e-12)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.field.shape
+
+    def verdicts(self, radius: float) -> np.ndarray:
+        """Per-cell verdict for "is every point of the cell within ``radius`` of the geometry".
+
+        Returns
+        -------
+        ndarray, shape (ny, nx), uint8
+            ``1`` surely clear (distance > radius everywhere in the cell), ``2`` surely hit
+            (distance < radius, resp. strictly inside for ``radius == 0``, everywhere),
+            ``0`` ambiguous.
+        """
+        hd = self.half_diagonal
+        if radius + hd + TOL >= self.cap:
+            raise ValueError(f"radius {radius} too large for a raster clipped at {self.cap}")
+        out = np.zeros(self.field.shape, dtype=np.uint8)
+        out[self.field - hd > radius + TOL] = _CLEAR
+        out[self.field + hd < radius - TOL] = _HIT
+        return out
+
+    def cell_index(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Flat cell index of points (any shape), clipped to the raster."""
+        ny, nx = self.field.shape
+        inv = 1.0 / self.cell
+        ix = np.clip(((x - self.x0) * inv).astype(np.int64), 0, nx - 1)
+        iy = np.clip(((y - self.y0) * inv).astype(np.int64), 0, ny - 1)
+        return iy * nx + ix
+
+
+def _build_raster(geometry: shapely.Geometry, bounds: tuple[float, float, float, float], cell: float,
+                  cap: float) -> ClearanceRaster:
+    xmin, ymin, xmax, ymax = bounds
+    pad = 2 * cell
+    x0, y0 = xmin - pad, ymin - pad
+    nx = int(math.ceil((xmax - xmin + 2 * pad) / cell))
+    ny = int(math.ceil((ymax - ymin + 2 * pad) / cell))
+    xs = x0 + cell * (np.arange(nx) + 0.5)
+    ys = y0 + cell * (np.arange(ny) + 0.5)
+    X, Y = np.meshgrid(xs, ys)
+    X, Y = X.ravel(), Y.ravel()
+    field = np.full(X.shape, cap)
+    if geometry is not None and not geometry.is_empty:
+        shapely.prepare(geometry)
+        inside = shapely.contains_xy(geometry, X, Y)
+        # Buffers are polygonal approximations of round offsets (chords inside arcs): grow
+        # the outer one and the inner one's erosion a little so that they are conservative.
+        grow = cap * 1.05 + 10 * TOL
+        outer = shapely.buffer(geometry, grow)
+        inner = shapely.buffer(geometry, -grow)
+        shapely.prepare(outer)
+        near = shapely.contains_xy(outer, X, Y)
+        if inner is not None and not inner.is_empty:
+            shapely.prepare(inner)
+            near &= ~shapely.contains_xy(inner, X, Y)
+        field[inside] = -cap
+        idx = np.nonzero(near)[0]
+        if len(idx):
+            d = shapely.distance(shapely.boundary(geometry), shapely.points(X[idx], Y[idx]))
+            d = np.minimum(d, cap)
+            field[idx] = np.where(inside[idx], -d, d)
+    return ClearanceRaster(float(x0), float(y0), float(cell), field.reshape(ny, nx), float(cap))
+
+
+def clearance_raster(scene, kind: str, cell: float, cap: float) -> ClearanceRaster | None:
+    """The (cached) clearance raster of a scene's ``kind`` geometry ("motion" or "view").
+
+    Returns None when the scene has no obstacle of that kind.
+    """
+    obstacles = scene.motion_obstacles if kind == "motion" else scene.view_obstacles
+    if not obstacles:
+        return None
+    # Scenes whose obstacles all block both share one raster.
+    same = len(scene.motion_obstacles) == len(scene.view_obstacles) == len(scene.obstacles)
+    key = (scene.sha256, "both" if same else kind, round(cell, 12), round(cap, 12), tuple(scene.bounds))
+    hit = _CACHE.get(key)
+    if hit is not None:
+        _CACHE.move_to_end(key)
+        return hit
+    geom = scene.motion_geometry if kind == "motion" else scene.view_geometry
+    r = _build_raster(geom, scene.bounds, cell, cap)
+    _CACHE[key] = r
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return r
+
+
+def default_cell(params, bounds) -> float:
+    """Raster cell side: a quarter of the smaller of the camera disc diameter and the
+    must-see width, but no more than 1024 cells along the longer side of the workspace."""
+    w = max(bounds[2] - bounds[0], bounds[3] - bounds[1])
+    feature = min(x for x in (2 * params.camera_radius, params.must_see_width) if x > 0) \
+        if (params.camera_radius > 0 or params.must_see_width > 0) else w / 256
+    return max(feature / 4, w / 1024)
+
+
+class SliceLegality:
+    """Reason codes of whole time slices, identical to ``ValidityChecker.compute``.
+
+    Parameters
+    ----------
+    scene : Scene
+    space : TrackingSpace
+    cell : float, optional
+        Raster cell side (default :func:`default_cell`).
+    ray_step : float, optional
+        Spacing ``delta`` of the samples along a cone's axis (default ``2 * cell``).
+
+    Attributes
+    ----------
+    exact_tests : int
+        Configurations that needed an exact (shapely) test, collision and occlusion.
+    """
+
+    def __init__(self, scene, space, *, cell: float | None = None, ray_step: float | None = None) -> None:
+        p = space.params
+        self.scene = scene
+        self.space = space
+        self.cell = float(cell) if cell is not None else default_cell(p, scene.bounds)
+        if not self.cell > 0:
+            raise ValueError(f"cell must be > 0, got {cell}")
+        self.delta = float(ray_step) if ray_step is not None else 2 * self.cell
+        self._radius = p.camera_radius
+        self._width = p.must_see_width
+        self._half = p.must_see_width / 2
+        self._rho = math.hypot(self.delta / 2, self._half)
+        hd = self.cell * math.sqrt(0.5)
+        cap = max(self._radius + EPS, self._rho) + 3 * hd + 1e-3
+        self._motion = scene.motion_geometry if scene.motion_obstacles else None
+        self._view = scene.view_geometry if scene.view_obstacles else None
+        mr = clearance_raster(scene, "motion", self.cell, cap)
+        vr = clearance_raster(scene, "view", self.cell, cap)
+        self._mr, self._vr = mr, vr
+        # Collision uses dwithin(r + EPS): "hit" = distance <= r + EPS.
+        self._mcode = mr.verdicts(self._radius + EPS).ravel() if mr is not None else None
+        if vr is not None:
+            vclear = vr.verdicts(self._rho).ravel() == _CLEAR
+            vdeep = vr.verdicts(0.0).ravel() == _HIT
+            self._vcode = np.where(vdeep, _HIT, np.where(vclear, _CLEAR, _AMBIGUOUS)).astype(np.uint8)
+        else:
+            self._vcode = None
+        n_samples = int(math.floor(p.l_max / self.delta + 0.5)) + 1
+        self._s = self.delta * np.arange(n_samples)
+        lg = space.l
+        # A cone of length l is covered by samples m <= round(l / delta) and its axis holds
+        # the samples m <= floor(l / delta).
+        self._m_cover = np.minimum(np.floor(lg / self.delta + 0.5).astype(np.int64), n_samples - 1)
+        self._m_axis = np.floor(lg / self.delta * (1 - 1e-12)).astype(np.int64)
+        phi_f, l_f = space.slice_configs()
+        self._phi_f, self._l_f = phi_f, l_f
+        self._in_range = space.in_range(phi_f, l_f)
+        self.exact_tests = 0
+
+    def codes(self, ks: np.ndarray) -> np.ndarray:
+        """Reason codes of every node of slices ``ks``.
+
+        Parameters
+        ----------
+        ks : ndarray, shape (B,), int
+            Time indices.
+
+        Returns
+        -------
+        ndarray, shape (B, n_phi * n_l), uint8
+            Flattened as ``i * n_l + j``, the same codes (bounds, collision, occlusion) as
+            ``ValidityChecker.compute(k, phi, l)`` gives for each node.
+        """
+        sp = self.space
+        ks = np.asarray(ks, dtype=np.int64).reshape(-1)
+        if len(ks) and (ks.min() < 0 or ks.max() >= sp.n_t):
+            raise IndexError("time index out of range")
+        B = len(ks)
+        n_phi, n_l = sp.n_phi, sp.n_l
+        n = n_phi * n_l
+        out = np.zeros((B, n), dtype=np.uint8)
+        if B == 0:
+            return out
+        # Same per-element arithmetic as compute(): camera_xy over (B, n).
+        cam = sp.camera_xy(ks[:, None], self._phi_f[None, :], self._l_f[None, :])
+        ok = self._in_range[None, :] & discs_inside(cam.reshape(-1, 2), self._radius, self.scene.bounds,
+                                                   margin=EPS).reshape(B, n)
+        out[~ok] = _BOUNDS
+        # ---- collision
+        if self._mcode is not None:
+            cell = self._mr.cell_index(cam[..., 0], cam[..., 1])
+            v = self._mcode[cell]
+            hit = ok & (v == _HIT)
+            amb = ok & (v == _AMBIGUOUS)
+            out[hit] = _COLLISION
+            ok &= ~hit
+            if amb.any():
+                bi, ni = np.nonzero(amb)
+                self.exact_tests += len(bi)
+                clear = discs_clear(cam[bi, ni], self._radius, self._motion, margin=EPS)
+                out[bi[~clear], ni[~clear]] = _COLLISION
+                ok[bi[~clear], ni[~clear]] = False
+        # ---- occlusion
+        if self._vcode is not None and ok.any():
+            txy = sp.trajectory.xy[ks]  # (B, 2)
+            b = sp.trajectory.theta[ks][:, None] + np.pi + sp.phi[None, :]  # (B, n_phi)
+            ux, uy = np.cos(b), np.sin(b)
+            ax = txy[:, 0, None, None] + ux[:, :, None] * self._s  # (B, n_phi, M)
+            ay = txy[:, 1, None, None] + uy[:, :, None] * self._s
+            v = self._vcode[self._vr.cell_index(ax, ay)]
+            m_tot = v.shape[-1]
+            notclear = v != _CLEAR
+            first_nc = np.where(notclear.any(-1), notclear.argmax(-1), m_tot)  # (B, n_phi)
+            deep = v == _HIT
+            first_deep = np.where(deep.any(-1), deep.argmax(-1), m_tot)
+            sure_clear = (first_nc[:, :, None] > self._m_cover[None, None, :]).reshape(B, n)
+            sure_block = (first_deep[:, :, None] <= self._m_axis[None, None, :]).reshape(B, n)
+            blk = ok & sure_block
+            out[blk] = _OCCLUSION
+            amb = ok & ~sure_block & ~sure_clear
+            if amb.any():
+                bi, ni = np.nonzero(amb)
+                self.exact_tests += len(bi)
+                tri = cone_triangles(cam[bi, ni], txy[bi], self._width)
+                clear = triangles_clear(tri, self._view)
+                out[bi[~clear], ni[~clear]] = _OCCLUSION
+        return out
