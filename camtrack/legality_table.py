@@ -205,7 +205,7 @@ class SliceLegality:
     cell : float, optional
         Raster cell side (default :func:`default_cell`).
     ray_step : float, optional
-        Spacing ``delta`` of the samples along a cone's axis (default ``2 * cell``).
+        Spacing ``delta`` of the samples along a cone's axis (default ``4 * cell``).
 
     Attributes
     ----------
@@ -220,7 +220,7 @@ class SliceLegality:
         self.cell = float(cell) if cell is not None else default_cell(p, scene.bounds)
         if not self.cell > 0:
             raise ValueError(f"cell must be > 0, got {cell}")
-        self.delta = float(ray_step) if ray_step is not None else 2 * self.cell
+        self.delta = float(ray_step) if ray_step is not None else 4 * self.cell
         self._radius = p.camera_radius
         self._width = p.must_see_width
         self._half = p.must_see_width / 2
@@ -234,19 +234,34 @@ class SliceLegality:
         self._mr, self._vr = mr, vr
         # Collision uses dwithin(r + EPS): "hit" = distance <= r + EPS.
         self._mcode = mr.verdicts(self._radius + EPS).ravel() if mr is not None else None
-        if vr is not None:
-            vclear = vr.verdicts(self._rho).ravel() == _CLEAR
-            vdeep = vr.verdicts(0.0).ravel() == _HIT
-            self._vcode = np.where(vdeep, _HIT, np.where(vclear, _CLEAR, _AMBIGUOUS)).astype(np.uint8)
-        else:
-            self._vcode = None
         n_samples = int(math.floor(p.l_max / self.delta + 0.5)) + 1
-        self._s = self.delta * np.arange(n_samples)
+        s = self.delta * np.arange(n_samples)
+        self._s = s
         lg = space.l
         # A cone of length l is covered by samples m <= round(l / delta) and its axis holds
         # the samples m <= floor(l / delta).
         self._m_cover = np.minimum(np.floor(lg / self.delta + 0.5).astype(np.int64), n_samples - 1)
         self._m_axis = np.floor(lg / self.delta * (1 - 1e-12)).astype(np.int64)
+        if vr is not None:
+            hd = vr.half_diagonal
+            self._vfield = vr.field.ravel()
+            vr.verdicts(self._rho)  # checks that the cap covers rho
+            # ray pass: a sample's cell is surely clear at rho iff F > rho + hd + TOL, surely
+            # inside iff F < -hd - TOL.
+            self._thr_clear = self._rho + hd + TOL
+            self._thr_deep = -hd - TOL
+            # tapered pass (per view distance j and sample m), see the module docstring:
+            # clear iff F > sqrt(delta^2/4 + w_m^2) + hd + TOL at every covering sample;
+            # blocked iff F < r_in,m - hd - TOL at some axis sample.
+            h, d2 = self._half, self.delta / 2
+            lc = lg[:, None]
+            w = h * np.clip(1 - np.maximum(0.0, s[None, :] - d2) / lc, 0.0, 1.0)
+            need = np.sqrt(d2 * d2 + w * w) + hd + TOL
+            cover = np.arange(n_samples)[None, :] <= self._m_cover[:, None]
+            self._need_tab = np.where(cover, need, -np.inf)
+            r_in = np.minimum(s[None, :], np.maximum(0.0, 1 - s[None, :] / lc) * lc * h / np.sqrt(lc * lc + h * h))
+            axis = np.arange(n_samples)[None, :] <= self._m_axis[:, None]
+            self._rin_tab = np.where(axis, r_in - hd - TOL, -np.inf)
         phi_f, l_f = space.slice_configs()
         self._phi_f, self._l_f = phi_f, l_f
         self._in_range = space.in_range(phi_f, l_f)
@@ -296,27 +311,39 @@ class SliceLegality:
                 out[bi[~clear], ni[~clear]] = _COLLISION
                 ok[bi[~clear], ni[~clear]] = False
         # ---- occlusion
-        if self._vcode is not None and ok.any():
+        if self._vr is not None and ok.any():
             txy = sp.trajectory.xy[ks]  # (B, 2)
-            b = sp.trajectory.theta[ks][:, None] + np.pi + sp.phi[None, :]  # (B, n_phi)
-            ux, uy = np.cos(b), np.sin(b)
-            ax = txy[:, 0, None, None] + ux[:, :, None] * self._s  # (B, n_phi, M)
-            ay = txy[:, 1, None, None] + uy[:, :, None] * self._s
-            v = self._vcode[self._vr.cell_index(ax, ay)]
-            m_tot = v.shape[-1]
-            notclear = v != _CLEAR
-            first_nc = np.where(notclear.any(-1), notclear.argmax(-1), m_tot)  # (B, n_phi)
-            deep = v == _HIT
+            ok3 = ok.reshape(B, n_phi, n_l)
+            rb, ri = np.nonzero(ok3.any(axis=2))  # rays with a configuration left to test
+            bear = sp.trajectory.theta[ks][rb] + np.pi + sp.phi[ri]  # (R,)
+            ux, uy = np.cos(bear), np.sin(bear)
+            ax = txy[rb, 0, None] + ux[:, None] * self._s  # (R, M)
+            ay = txy[rb, 1, None] + uy[:, None] * self._s
+            f = self._vfield[self._vr.cell_index(ax, ay)]
+            m_tot = f.shape[1]
+            notclear = f <= self._thr_clear
+            first_nc = np.where(notclear.any(-1), notclear.argmax(-1), m_tot)  # (R,)
+            deep = f < self._thr_deep
             first_deep = np.where(deep.any(-1), deep.argmax(-1), m_tot)
-            sure_clear = (first_nc[:, :, None] > self._m_cover[None, None, :]).reshape(B, n)
-            sure_block = (first_deep[:, :, None] <= self._m_axis[None, None, :]).reshape(B, n)
-            blk = ok & sure_block
-            out[blk] = _OCCLUSION
-            amb = ok & ~sure_block & ~sure_clear
+            sure_clear = first_nc[:, None] > self._m_cover[None, :]  # (R, n_l)
+            sure_block = first_deep[:, None] <= self._m_axis[None, :]
+            okr = ok3[rb, ri]  # (R, n_l)
+            blk = okr & sure_block
+            br, bj = np.nonzero(blk)
+            out[rb[br], ri[br] * n_l + bj] = _OCCLUSION
+            amb = okr & ~sure_block & ~sure_clear
             if amb.any():
-                bi, ni = np.nonzero(amb)
-                self.exact_tests += len(bi)
-                tri = cone_triangles(cam[bi, ni], txy[bi], self._width)
-                clear = triangles_clear(tri, self._view)
-                out[bi[~clear], ni[~clear]] = _OCCLUSION
+                ar, aj = np.nonzero(amb)
+                rows = f[ar]  # (A, M)
+                dec_clear = np.all(rows > self._need_tab[aj], axis=1)
+                dec_block = np.any(rows < self._rin_tab[aj], axis=1) & ~dec_clear
+                bi, ni = rb[ar], ri[ar] * n_l + aj
+                out[bi[dec_block], ni[dec_block]] = _OCCLUSION
+                rest = ~(dec_clear | dec_block)
+                bi, ni = bi[rest], ni[rest]
+                if len(bi):
+                    self.exact_tests += len(bi)
+                    tri = cone_triangles(cam[bi, ni], txy[bi], self._width)
+                    clear = triangles_clear(tri, self._view)
+                    out[bi[~clear], ni[~clear]] = _OCCLUSION
         return out

@@ -106,8 +106,8 @@ def replan(
         raise ReplanError("params.dt", f"dt cannot change mid-tour ({dt} -> {params.time_step})")
     params = params.resolved()
     g0 = plan.target[k0]
+    done = _visited(plan, k0)
     if waypoints is None:
-        done = _visited(plan, k0)
         rest = plan.waypoints[done:]
         if len(rest) == 0:
             rest = plan.waypoints[-1:]
@@ -117,6 +117,7 @@ def replan(
             scene.check_waypoints(rest)
         except SceneError as e:
             raise ReplanError(e.where, e.message) from None
+    tour_wps = np.vstack([plan.waypoints[:done], rest])  # what the joined plan must visit
     wps = np.vstack([g0[None, :2], rest])
     # Drop a first remaining waypoint that is where the guide stands.
     if len(wps) > 2 and np.hypot(*(wps[1] - wps[0])) < 1e-9:
@@ -129,7 +130,7 @@ def replan(
         fail = SearchFailure(k0, float(plan.t[k0]), {"collision": 0, "occlusion": 0, "speed": 0, "bounds": 0},
                              "the planning deadline passed while planning the guide's path")
         return _join(plan, k0, "timeout", weights, params, np.zeros((0, 3)), np.zeros((0, 6)), PlanStats(), fail,
-                     scene)
+                     scene, tour_wps)
     t1 = time.perf_counter()
     traj = TargetTrajectory(guide.t, guide.xy, guide.theta)
     c0 = plan.camera[k0]
@@ -141,7 +142,7 @@ def replan(
     if fail is not None:
         fail = replace(fail, time_index=fail.time_index + k0, t=fail.t + float(plan.t[k0]))
     stats = replace(stats, guide_ms=(t1 - t0) * 1e3)
-    out = _join(plan, k0, res.status, weights, params, target, camera, stats, fail, scene)
+    out = _join(plan, k0, res.status, weights, params, target, camera, stats, fail, scene, tour_wps)
     out = replace(out, stats=replace(out.stats, planning_ms=(time.perf_counter() - t0) * 1e3))
     if out.status == "ok":
         prefix = validate_plan(scene, replace(out, status="infeasible", t=out.t[: k0 + 1],
@@ -153,7 +154,7 @@ def replan(
 
 
 def _join(plan: Plan, k0: int, status: str, weights: Weights, params: Params, target: np.ndarray,
-          camera: np.ndarray, stats: PlanStats, failure, scene: Scene) -> Plan:
+          camera: np.ndarray, stats: PlanStats, failure, scene: Scene, waypoints: np.ndarray) -> Plan:
     """Old samples 0..k0, then the new ones from their second sample on (the first is k0)."""
     from camtrack.cost import CostModel
 
@@ -165,7 +166,7 @@ def _join(plan: Plan, k0: int, status: str, weights: Weights, params: Params, ta
     disp = np.hypot(*np.diff(cm[:, :2], axis=0).T) if len(cm) > 1 else np.zeros(0)
     stats = replace(stats, cost=cost, camera_path_length=float(disp.sum()),
                     max_camera_speed=float(disp.max() / params.time_step) if len(disp) else 0.0)
-    return Plan(status, plan.planner, scene.name, scene.sha256, plan.waypoints, weights, params, t, tg, cm,
+    return Plan(status, plan.planner, scene.name, scene.sha256, waypoints, weights, params, t, tg, cm,
                 stats, failure)
 
 

@@ -7,6 +7,11 @@ at slice k the 9 neighbours at slice k+1 are phi and l each stepped by -1, 0 or 
 are generated (figure 2); only legal ones enter OPEN, and the first legal configuration
 generated in the last time slice ends the search.
 
+One refinement keeps the search complete over the grid: the speed check depends on the
+parent (the paper sized its grid so that it never fails; with the guide's own motion added
+it can), so a candidate rejected *only* for speed is not marked visited and another parent
+may still reach it. Every other reason is a property of the configuration alone.
+
 OPEN is section 4's two-level list by default: one bucket per time index, a binary heap
 inside each, and FIRST takes the cheapest configuration of the deepest non-empty bucket.
 Under it the time term ``w_time * f1`` is constant within a bucket and so cannot change the
@@ -266,14 +271,18 @@ def best_first_search(
             ids, ci, cj = ids[fresh], ci[fresh], cj[fresh]
         if len(ids) == 0:
             continue
-        visited[ids] = True
         generated += len(ids)
         codes = checker.grid_reasons(kn, ci, cj)
         phis = phi_grid[ci]
         ls = l_grid[cj]
         cam = space.camera_xy(kn, phis, ls)
         disp = np.hypot(cam[:, 0] - qx, cam[:, 1] - qy)
-        codes = np.where((codes == Reason.LEGAL) & (disp > limit), np.uint8(Reason.SPEED), codes)
+        too_fast = (codes == Reason.LEGAL) & (disp > limit)
+        if too_fast.any():
+            codes = np.where(too_fast, np.uint8(Reason.SPEED), codes)
+            visited[ids[~too_fast]] = True
+        else:
+            visited[ids] = True
         reasons[kn] += np.bincount(codes, minlength=5)
         legal = np.nonzero(codes == Reason.LEGAL)[0]
         if len(legal) == 0:

@@ -66,6 +66,7 @@ class ValidityChecker:
         self._radius = space.params.camera_radius
         self._width = space.params.must_see_width
         self._tables: dict[int, np.ndarray] = {}
+        self._slicer = None
         self.evaluated = 0
 
     def compute(self, k: int | np.ndarray, phi: np.ndarray, l: np.ndarray) -> np.ndarray:
@@ -97,14 +98,40 @@ class ValidityChecker:
             codes[idx[~clear]] = Reason.OCCLUSION
         return codes
 
-    def slice_table(self, k: int) -> np.ndarray:
-        """All reason codes of slice ``k``, shape (n_phi * n_l,), computed once."""
+    def slice_table(self, k: int, *, block: int = 8) -> np.ndarray:
+        """All reason codes of slice ``k``, shape (n_phi * n_l,), computed once.
+
+        The first request for a slice computes it and the next ``block - 1`` slices not
+        yet known in one vectorised batch (:meth:`slice_tables`); the codes are identical
+        to :meth:`compute`'s.
+        """
         tab = self._tables.get(k)
         if tab is None:
-            phi, l = self.space.slice_configs()
-            tab = self.compute(k, phi, l)
-            self._tables[k] = tab
+            k1 = min(k + max(1, block), self.space.n_t)
+            ks = [kk for kk in range(k, k1) if kk not in self._tables]
+            self._fill_tables(np.asarray(ks, dtype=np.int64))
+            tab = self._tables[k]
         return tab
+
+    def slice_tables(self, k0: int, k1: int) -> np.ndarray:
+        """Reason codes of slices ``k0 .. k1 - 1``, shape (k1 - k0, n_phi * n_l), uint8."""
+        missing = [k for k in range(k0, k1) if k not in self._tables]
+        if missing:
+            self._fill_tables(np.asarray(missing, dtype=np.int64))
+        if k1 <= k0:
+            return np.zeros((0, self.space.slice_size), dtype=np.uint8)
+        return np.stack([self._tables[k] for k in range(k0, k1)])
+
+    def _fill_tables(self, ks: np.ndarray) -> None:
+        """Tabulate slices ``ks`` with :class:`camtrack.legality_table.SliceLegality`."""
+        if self._slicer is None:
+            from camtrack.legality_table import SliceLegality
+
+            self._slicer = SliceLegality(self.scene, self.space)
+        codes = self._slicer.codes(ks)
+        self.evaluated += codes.size
+        for kk, row in zip(ks.tolist(), codes):
+            self._tables[kk] = row
 
     def grid_reasons(self, k: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
         """Reason codes of grid nodes (k, i, j); ``i``, ``j`` shape (n,) inside the grid."""

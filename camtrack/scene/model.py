@@ -14,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import threading
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -203,26 +204,45 @@ class Scene:
     def view_obstacles(self) -> tuple[Obstacle, ...]:
         return tuple(o for o in self.obstacles if o.blocks_view)
 
+    def _prepared(self, which: str, obstacles: tuple[Obstacle, ...]) -> shapely.Geometry:
+        """A union of ``obstacles``, prepared, private to the calling thread.
+
+        GEOS prepared geometries must not be queried from two threads at once (it
+        crashes), so each thread gets its own prepared copy of the one shared union.
+        """
+        local = self.__dict__.setdefault("_local", threading.local())
+        cache = getattr(local, "geoms", None)
+        if cache is None:
+            cache = local.geoms = {}
+        g = cache.get(which)
+        if g is None:
+            base = self._unions.get(which)
+            if base is None:
+                base = shapely.union_all([o.geometry for o in obstacles])
+                self._unions[which] = base
+            g = shapely.from_wkb(shapely.to_wkb(base))
+            shapely.prepare(g)
+            cache[which] = g
+        return g
+
     @cached_property
+    def _unions(self) -> dict[str, shapely.Geometry]:
+        return {}
+
+    @property
     def motion_geometry(self) -> shapely.Geometry:
-        """Union of motion-blocking obstacles, prepared for repeated queries."""
-        g = shapely.union_all([o.geometry for o in self.motion_obstacles])
-        shapely.prepare(g)
-        return g
+        """Union of motion-blocking obstacles, prepared (per thread) for repeated queries."""
+        return self._prepared("motion", self.motion_obstacles)
 
-    @cached_property
+    @property
     def view_geometry(self) -> shapely.Geometry:
-        """Union of view-blocking obstacles, prepared for repeated queries."""
-        g = shapely.union_all([o.geometry for o in self.view_obstacles])
-        shapely.prepare(g)
-        return g
+        """Union of view-blocking obstacles, prepared (per thread) for repeated queries."""
+        return self._prepared("view", self.view_obstacles)
 
-    @cached_property
+    @property
     def any_geometry(self) -> shapely.Geometry:
-        """Union of all obstacles, prepared."""
-        g = shapely.union_all([o.geometry for o in self.obstacles])
-        shapely.prepare(g)
-        return g
+        """Union of all obstacles, prepared (per thread)."""
+        return self._prepared("any", self.obstacles)
 
     # ------------------------------------------------------------------ documents
     def to_dict(self) -> dict[str, Any]:
@@ -396,11 +416,12 @@ class Scene:
             if not (math.isfinite(x) and math.isfinite(y)):
                 raise SceneError(f"{where}[{i}]", "non-finite coordinate")
             if not (xmin <= x <= xmax and ymin <= y <= ymax):
-                raise SceneError(f"{where}[{i}]", f"waypoint {[x, y]} lies outside the bounds {list(self.bounds)}")
+                raise SceneError(f"{where}[{i}]", f"waypoint {[float(x), float(y)]} lies outside the bounds "
+                                                  f"{list(self.bounds)}")
             for o in self.obstacles:
                 if o.blocks_motion and o.geometry.intersects(shapely.Point(x, y)):
                     raise SceneError(
-                        f"{where}[{i}]", f"waypoint {[x, y]} lies inside motion-blocking obstacle {o.id!r}"
+                        f"{where}[{i}]", f"waypoint {[float(x), float(y)]} lies inside motion-blocking obstacle {o.id!r}"
                     )
 
 

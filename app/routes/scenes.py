@@ -1,0 +1,165 @@
+"""``/api/scenes``: list, get, upload (JSON or multipart) and delete scenes."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import PurePosixPath
+from typing import Annotated, Any
+
+import orjson
+from fastapi import APIRouter, Depends, HTTPException, Path, Request, Response
+from starlette.concurrency import run_in_threadpool
+from starlette.datastructures import UploadFile
+
+from app.catalog import SCENE_ID_PATTERN, SceneCatalog, bundled_summary, row_summary
+from app.deps import get_catalog, require_api_key
+from app.errors import FieldError
+from app.schemas import GeoJSONDocument, Message, SceneDocument, SceneList, ScenePublic, SceneUpload
+from camtrack.scene import Scene, SceneError, geojson_to_scene, houseexpo_to_scene, parse_scene_bytes
+
+router = APIRouter(prefix="/api/scenes", tags=["scenes"])
+
+SceneId = Annotated[str, Path(pattern=SCENE_ID_PATTERN, description="bundled: the file stem; uploads: slug-suffix")]
+_SCENE_EXT = (".yaml", ".yml", ".json", ".geojson", ".map")
+_JSON_TYPES = ("application/json", "application/geo+json")
+
+_UPLOAD_BODY = {
+    "requestBody": {
+        "required": True,
+        "content": {
+            "application/json": {"schema": {"anyOf": [{"$ref": "#/components/schemas/SceneDocument"},
+                                                      {"$ref": "#/components/schemas/GeoJSONDocument"}]}},
+            "application/geo+json": {"schema": {"$ref": "#/components/schemas/GeoJSONDocument"}},
+            "multipart/form-data": {"schema": {"$ref": "#/components/schemas/SceneUpload"}},
+        },
+    }
+}
+EXTRA_SCHEMAS = (SceneDocument, GeoJSONDocument, SceneUpload)
+
+
+def _json_format(doc: Any) -> str:
+    if isinstance(doc, dict):
+        if "schema" in doc or "bounds" in doc:
+            return "camtrack.scene/1"
+        if doc.get("type") in ("FeatureCollection", "Feature"):
+            return "geojson"
+        if "verts" in doc:
+            return "houseexpo"
+    return "unknown"
+
+
+def _scene_from_json(doc: Any) -> tuple[Scene, str]:
+    fmt = _json_format(doc)
+    if fmt == "camtrack.scene/1":
+        return Scene.from_dict(doc), fmt
+    if fmt == "geojson":
+        name = doc.get("name") if isinstance(doc.get("name"), str) else "GeoJSON scene"
+        return geojson_to_scene(doc, name=name), fmt
+    if fmt == "houseexpo":
+        return houseexpo_to_scene(doc), fmt
+    raise FieldError(["body"], "expected a camtrack.scene/1 document ('schema' / 'bounds') or a GeoJSON "
+                               "FeatureCollection; upload other formats as multipart/form-data")
+
+
+def _file_format(filename: str, data: bytes) -> str:
+    ext = PurePosixPath(filename).suffix.lower()
+    if ext in (".yaml", ".yml"):
+        return "ros"
+    if ext == ".map":
+        return "movingai"
+    if ext == ".geojson":
+        return "geojson"
+    try:
+        return _json_format(orjson.loads(data))
+    except orjson.JSONDecodeError:
+        return "unknown"
+
+
+async def _read_upload(request: Request) -> tuple[str, bytes, dict[str, bytes], str | None]:
+    form = await request.form()
+    files: list[tuple[str, str, bytes]] = []
+    name = None
+    for key, value in form.multi_items():
+        if isinstance(value, UploadFile):
+            files.append((key, value.filename or key, await value.read()))
+        elif key == "name":
+            name = value or None
+    if not files:
+        raise FieldError(["body", "file"], "no file uploaded: send the scene as the form field 'file'")
+    main = [f for f in files if f[0] == "file"]
+    if len(main) != 1:
+        main = [f for f in files if PurePosixPath(f[1]).suffix.lower() in _SCENE_EXT]
+    if len(main) != 1:
+        raise FieldError(["body", "file"], "send exactly one scene file as the form field 'file' "
+                                           "(companion files such as a ROS map image under any other name)")
+    key, filename, data = main[0]
+    extra = {fn: d for k, fn, d in files if (k, fn) != (key, filename)}
+    return filename, data, extra, name
+
+
+@router.get("", response_model=SceneList, summary="List bundled and uploaded scenes")
+def list_scenes(catalog: SceneCatalog = Depends(get_catalog)) -> dict:
+    return {"items": catalog.summaries()}
+
+
+@router.get("/{scene_id}", response_model=SceneDocument, summary="The full camtrack.scene/1 document",
+            responses={404: {"model": Message}})
+def get_scene(scene_id: SceneId, catalog: SceneCatalog = Depends(get_catalog)) -> Response:
+    scene = catalog.get(scene_id)
+    if scene is None:
+        raise HTTPException(404, f"no scene with id {scene_id!r}")
+    return Response(orjson.dumps(scene.to_dict()), media_type="application/json")
+
+
+@router.post("", status_code=201, response_model=ScenePublic, openapi_extra=_UPLOAD_BODY,
+             dependencies=[Depends(require_api_key)], summary="Upload a scene",
+             description="A camtrack.scene/1 or GeoJSON JSON body, or a multipart upload of any format the "
+                         "library imports (ROS YAML + image, MovingAI .map, HouseExpo JSON, GeoJSON).",
+             responses={413: {"model": Message}, 415: {"model": Message}})
+async def create_scene(request: Request, response: Response, catalog: SceneCatalog = Depends(get_catalog)) -> dict:
+    ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if ctype == "multipart/form-data":
+        filename, data, extra, name = await _read_upload(request)
+
+        def parse() -> tuple[Scene, str]:
+            try:
+                sc = parse_scene_bytes(filename, data, extra_files=extra)
+            except SceneError as e:
+                raise FieldError(["body", "file"], f"{e.where}: {e.message}" if e.where else e.message) from None
+            return sc, _file_format(filename, data)
+    elif ctype in _JSON_TYPES or ctype.endswith("+json"):
+        body = await request.body()
+        try:
+            doc = orjson.loads(body)
+        except orjson.JSONDecodeError as e:
+            raise FieldError(["body"], f"invalid JSON: {e}", "json_invalid") from None
+        name = None
+
+        def parse() -> tuple[Scene, str]:
+            return _scene_from_json(doc)
+    else:
+        raise HTTPException(415, "send application/json (camtrack.scene/1 or GeoJSON) or multipart/form-data")
+
+    def parse_and_store() -> dict:
+        scene, fmt = parse()
+        if name:
+            scene = replace(scene, name=name)
+        return row_summary(catalog.add(scene, fmt))
+
+    out = await run_in_threadpool(parse_and_store)
+    response.headers["Location"] = f"/api/scenes/{out['id']}"
+    return out
+
+
+@router.delete("/{scene_id}", status_code=204, dependencies=[Depends(require_api_key)],
+               summary="Delete an uploaded scene (bundled scenes answer 403)",
+               responses={403: {"model": Message}, 404: {"model": Message}})
+def delete_scene(scene_id: SceneId, catalog: SceneCatalog = Depends(get_catalog)) -> Response:
+    if catalog.is_bundled(scene_id):
+        raise HTTPException(403, f"scene {scene_id!r} is bundled and cannot be deleted")
+    if not catalog.delete(scene_id):
+        raise HTTPException(404, f"no scene with id {scene_id!r}")
+    return Response(status_code=204)
+
+
+__all__ = ["EXTRA_SCHEMAS", "bundled_summary", "router"]

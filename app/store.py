@@ -1,0 +1,166 @@
+"""Persistent storage: SQLAlchemy 2 engine and the ``scenes`` and ``plans`` tables.
+
+SQLite by default (WAL journal, foreign keys on, a busy timeout); any SQLAlchemy URL
+works. Documents are stored as orjson text next to indexed summary columns. Every write
+is one transaction: a crash leaves either the whole row or nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import orjson
+from sqlalchemy import (DateTime, Float, Integer, String, Text, create_engine, delete, event, func, select)
+from sqlalchemy.engine import Engine
+from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
+
+__all__ = ["PlanMeta", "PlanRow", "SceneRow", "Store", "as_utc", "dumps", "utcnow"]
+
+
+def utcnow() -> datetime:
+    """Now in UTC, naive (what every database column stores)."""
+    return datetime.now(UTC).replace(tzinfo=None)
+
+
+def as_utc(dt: datetime | None) -> datetime | None:
+    """A stored (naive UTC) time as an aware one, so it serialises with its zone."""
+    return None if dt is None else dt.replace(tzinfo=UTC)
+
+
+class Base(DeclarativeBase):
+    pass
+
+
+class SceneRow(Base):
+    __tablename__ = "scenes"
+
+    id: Mapped[str] = mapped_column(String(120), primary_key=True)
+    name: Mapped[str] = mapped_column(String(500))
+    created_at: Mapped[datetime] = mapped_column(DateTime, index=True)
+    source_format: Mapped[str] = mapped_column(String(40))
+    sha256: Mapped[str] = mapped_column(String(64), index=True)
+    obstacle_count: Mapped[int] = mapped_column(Integer)
+    has_tour: Mapped[bool] = mapped_column()
+    bounds: Mapped[str] = mapped_column(Text)  # JSON [xmin, ymin, xmax, ymax]
+    doc: Mapped[str] = mapped_column(Text)  # the camtrack.scene/1 document
+
+
+class PlanRow(Base):
+    __tablename__ = "plans"
+
+    seq: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    id: Mapped[str] = mapped_column(String(32), unique=True, index=True)
+    scene_id: Mapped[str | None] = mapped_column(String(120), index=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime, index=True)
+    status: Mapped[str] = mapped_column(String(20), index=True)
+    planner: Mapped[str] = mapped_column(String(20), index=True)
+    cost: Mapped[float] = mapped_column(Float, index=True)
+    planning_ms: Mapped[float] = mapped_column(Float, index=True)
+    n_samples: Mapped[int] = mapped_column(Integer)
+    parent_id: Mapped[str | None] = mapped_column(String(32), index=True)
+    doc: Mapped[str] = mapped_column(Text)  # the camtrack.plan/1 document
+    scene_doc: Mapped[str | None] = mapped_column(Text)  # inline scenes only
+
+
+@dataclass(frozen=True)
+class PlanMeta:
+    """A plan row without its documents."""
+
+    id: str
+    scene_id: str | None
+    created_at: datetime
+    status: str
+    planner: str
+    cost: float
+    planning_ms: float
+    n_samples: int
+    parent_id: str | None
+
+
+def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
+    cur = dbapi_conn.cursor()
+    cur.execute("PRAGMA journal_mode=WAL")
+    cur.execute("PRAGMA synchronous=NORMAL")
+    cur.execute("PRAGMA foreign_keys=ON")
+    cur.execute("PRAGMA busy_timeout=5000")
+    cur.close()
+
+
+class Store:
+    """The database: create it with :meth:`open`, close it with :meth:`close`."""
+
+    def __init__(self, engine: Engine) -> None:
+        self.engine = engine
+        self._session = sessionmaker(engine, expire_on_commit=False)
+
+    @classmethod
+    def open(cls, url: str) -> Store:
+        kwargs: dict[str, Any] = {}
+        if url.startswith("sqlite"):
+            path = url.split("///", 1)[1] if "///" in url else ""
+            if path and path != ":memory:":
+                Path(path).parent.mkdir(parents=True, exist_ok=True)
+            kwargs["connect_args"] = {"check_same_thread": False, "timeout": 5}
+        engine = create_engine(url, pool_pre_ping=not url.startswith("sqlite"), **kwargs)
+        if url.startswith("sqlite"):
+            event.listen(engine, "connect", _sqlite_pragmas)
+        Base.metadata.create_all(engine)
+        return cls(engine)
+
+    def close(self) -> None:
+        self.engine.dispose()
+
+    def session(self) -> Session:
+        return self._session()
+
+    # -- scenes -------------------------------------------------------------------
+    def add_scene(self, row: SceneRow) -> None:
+        with self._session.begin() as s:
+            s.add(row)
+
+    def get_scene(self, scene_id: str) -> SceneRow | None:
+        with self.session() as s:
+            return s.get(SceneRow, scene_id)
+
+    def list_scenes(self) -> list[SceneRow]:
+        with self.session() as s:
+            q = select(SceneRow).order_by(SceneRow.created_at.desc(), SceneRow.id)
+            return list(s.scalars(q))
+
+    def delete_scene(self, scene_id: str) -> bool:
+        with self._session.begin() as s:
+            return s.execute(delete(SceneRow).where(SceneRow.id == scene_id)).rowcount > 0
+
+    # -- plans --------------------------------------------------------------------
+    def add_plan(self, row: PlanRow) -> None:
+        with self._session.begin() as s:
+            s.add(row)
+
+    def get_plan(self, plan_id: str) -> PlanRow | None:
+        with self.session() as s:
+            return s.scalars(select(PlanRow).where(PlanRow.id == plan_id)).first()
+
+    def list_plans(self, *, scene_id: str | None, limit: int, offset: int) -> tuple[list[PlanMeta], int]:
+        cols = (PlanRow.id, PlanRow.scene_id, PlanRow.created_at, PlanRow.status, PlanRow.planner, PlanRow.cost,
+                PlanRow.planning_ms, PlanRow.n_samples, PlanRow.parent_id)
+        q = select(*cols)
+        cq = select(func.count()).select_from(PlanRow)
+        if scene_id is not None:
+            q = q.where(PlanRow.scene_id == scene_id)
+            cq = cq.where(PlanRow.scene_id == scene_id)
+        q = q.order_by(PlanRow.created_at.desc(), PlanRow.seq.desc()).limit(limit).offset(offset)
+        with self.session() as s:
+            rows = [PlanMeta(*r) for r in s.execute(q)]
+            total = int(s.execute(cq).scalar_one())
+        return rows, total
+
+    def delete_plan(self, plan_id: str) -> bool:
+        with self._session.begin() as s:
+            return s.execute(delete(PlanRow).where(PlanRow.id == plan_id)).rowcount > 0
+
+
+def dumps(doc: Any) -> str:
+    return orjson.dumps(doc).decode()

@@ -1,0 +1,99 @@
+"""Section 1 of issue 3: the slice-table legality lookup is exact and mode-independent."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from _random_problems import SMALL, random_problem
+from camtrack.bundled import bundled_scenes
+from camtrack.guide import plan_guide
+from camtrack.legality_table import SliceLegality
+from camtrack.params import Params, Weights
+from camtrack.planner import track
+from camtrack.scene import SceneError
+from camtrack.space import TargetTrajectory, TrackingSpace
+from camtrack.validity import ValidityChecker
+
+WEIGHTS = [Weights(distance=100), Weights(distance=0, direction=100), Weights(distance=0, movement=100)]
+
+
+def _bundled_trajectory(sid: str, params: Params) -> tuple:
+    scene = bundled_scenes()[sid]
+    if scene.tour is None:
+        pytest.skip(f"bundled scene {sid!r} has no tour")
+    try:
+        g = plan_guide(scene, scene.tour.waypoints, params)
+    except SceneError as e:  # a broken tour is that scene's problem, not the table's
+        pytest.skip(f"bundled scene {sid!r}: its tour cannot be planned ({e})")
+    return scene, TargetTrajectory(g.t, g.xy, g.theta)
+
+
+def _assert_table_exact(scene, traj, params, ks) -> None:
+    space = TrackingSpace(traj, params)
+    exact = ValidityChecker(scene, space)
+    table = SliceLegality(scene, space).codes(ks)
+    phi, l = space.slice_configs()
+    ref = np.stack([exact.compute(int(k), phi, l) for k in ks])
+    assert table.shape == ref.shape
+    bad = np.argwhere(table != ref)
+    assert len(bad) == 0, f"{len(bad)} nodes differ, first at slice {ks[bad[0][0]]} node {bad[0][1]}"
+
+
+@pytest.mark.parametrize("sid", sorted(bundled_scenes()))
+def test_table_equals_compute_on_bundled_scenes(sid):
+    params = Params()
+    scene, traj = _bundled_trajectory(sid, params)
+    ks = np.arange(0, traj.n, 3)  # every third slice: all of their 1,241 nodes
+    _assert_table_exact(scene, traj, params, ks)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**31 - 1), n_obs=st.integers(0, 12))
+def test_table_equals_compute_on_random_scenes(seed, n_obs):
+    scene, traj = random_problem(seed, n_obstacles=n_obs)
+    _assert_table_exact(scene, traj, SMALL, np.arange(traj.n))
+
+
+def test_slice_table_is_lazy_and_exact():
+    scene, traj = random_problem(7, n_obstacles=8)
+    space = TrackingSpace(traj, SMALL)
+    chk = ValidityChecker(scene, space, mode="table")
+    phi, l = space.slice_configs()
+    tab = chk.slice_table(5)
+    assert set(chk._tables) <= set(range(5, 5 + 8))
+    np.testing.assert_array_equal(tab, chk.compute(5, phi, l))
+    np.testing.assert_array_equal(chk.slice_tables(3, 6)[2], tab)
+
+
+@pytest.mark.parametrize("sid", sorted(bundled_scenes()))
+@pytest.mark.parametrize("planner", ["bfp", "optimal"])
+def test_modes_give_identical_plans_on_bundled_scenes(sid, planner):
+    params = Params()
+    scene, traj = _bundled_trajectory(sid, params)
+    for w in (WEIGHTS if planner == "bfp" else WEIGHTS[:1]):
+        out = [track(scene, traj, weights=w, params=replace(params, legality=m), planner=planner)
+               for m in ("on_the_fly", "table")]
+        (ra, ca, _), (rb, cb, _) = out
+        assert ra.status == rb.status
+        np.testing.assert_array_equal(ra.phi, rb.phi)
+        np.testing.assert_array_equal(ra.l, rb.l)
+        np.testing.assert_array_equal(ca, cb)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**31 - 1), n_obs=st.integers(0, 12), w=st.sampled_from(WEIGHTS),
+       planner=st.sampled_from(["bfp", "optimal"]))
+def test_modes_give_identical_plans_on_random_problems(seed, n_obs, w, planner):
+    scene, traj = random_problem(seed, n_obstacles=n_obs)
+    ra, ca, _ = track(scene, traj, weights=w, params=replace(SMALL, legality="on_the_fly"), planner=planner)
+    rb, cb, _ = track(scene, traj, weights=w, params=replace(SMALL, legality="table"), planner=planner)
+    assert ra.status == rb.status
+    np.testing.assert_array_equal(ra.phi, rb.phi)
+    np.testing.assert_array_equal(ra.l, rb.l)
+    if ra.failure is not None:
+        assert ra.failure.time_index == rb.failure.time_index
