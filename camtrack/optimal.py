@@ -42,9 +42,10 @@ The start
 ---------
 A given start ``(phi, l)`` may be off the grid; its successors are the grid nodes around
 ``space.nearest_index(phi, l)`` +-1, displacements measured from its true position, as
-in BFP. Without one, the start is the one BFP chooses: the cheapest legal node of slice 0
-by eq. (1) with zero displacement. Optimality is then over the paths from that start (the
-spec's "from the start"), which keeps the comparison with BFP fair.
+in BFP. Without one, BFP keeps every legal node of slice 0 in OPEN (cheapest first), so
+the DP does the same: ``C_0 = 0`` on every legal node of slice 0 (a plan's cost excludes
+sample 0) and optimality is over all paths from any legal start, the set BFP searches,
+which keeps the comparison fair.
 """
 
 from __future__ import annotations
@@ -85,8 +86,8 @@ def optimal_search(
         The grid, the configuration validity checker (its slice tables are used, in
         either legality mode), the step (speed) check and the cost terms.
     start : (phi, l) or None
-        The initial configuration (any real values). ``None`` takes BFP's start: the
-        cheapest legal configuration of slice 0.
+        The initial configuration (any real values). ``None``: any legal configuration
+        of slice 0 may start, as in BFP.
     deadline : float or None
         ``time.monotonic()`` value; checked once per slice, past it the search stops
         with ``status="timeout"``.
@@ -131,9 +132,11 @@ def optimal_search(
         best = int(legal[np.argmin(c0)])
         i_s, j_s = divmod(best, n_l)
         phi_s, l_s = float(space.phi[i_s]), float(space.l[j_s])
-    start_xy = space.camera_xy(0, np.array([phi_s]), np.array([l_s]))[0]
+    start_xy = space.camera_xy(0, np.array([phi_s]), np.array([l_s]))[0] if start is not None else None
     if n_t == 1:
         return SearchResult("ok", np.array([phi_s]), np.array([l_s]), 0, 1)
+    if start is None:
+        phi_s = l_s = None  # the trace recovers the start node chosen by the DP
 
     n = n_phi * n_l
     pw = n_l + 2
@@ -153,7 +156,10 @@ def optimal_search(
     cpad = np.full((n_phi + 2) * pw, np.inf)
     cpad2 = cpad.reshape(n_phi + 2, pw)
     c_prev = np.full(n, np.inf)
-    c_prev[i_s * n_l + j_s] = 0.0
+    if start is not None:
+        c_prev[i_s * n_l + j_s] = 0.0
+    else:  # every legal node of slice 0 may start (the plan's cost excludes sample 0)
+        c_prev[legal] = 0.0
     back = np.zeros((n_t, n), dtype=np.int8)
     expanded = 0
     generated = 1
@@ -175,7 +181,7 @@ def optimal_search(
             mv = np.argmin(cand, axis=0)
             c_new = cand[mv, cols]
             if not np.isfinite(c_new).any():
-                rc = _reasons_at(space, checker, k, reach, c_prev, start_xy if k == 1 else None, limit)
+                rc = _reasons_at(space, checker, k, reach)
                 return _partial(space, "infeasible", back, c_prev, k - 1, phi_s, l_s, rc, expanded, generated)
             back[k] = mv
             c_prev = c_new
@@ -203,7 +209,7 @@ def _transition_costs(space, checker, cost, k0, k1, start_xy, phi_g, l_g, limit)
     pos = space.camera_xy(ks[:, None, None], phi_g[None], l_g[None])  # (B+1, n_phi, n_l, 2)
     posp = np.full((B + 1, n_phi + 2, n_l + 2, 2), np.nan)
     posp[:, 1:-1, 1:-1] = pos
-    if k0 == 1:  # the start may be off the grid: every move into slice 1 leaves from it
+    if k0 == 1 and start_xy is not None:  # the start may be off the grid: every move into slice 1 leaves from it
         posp[0] = start_xy
     tgt = pos[1:]
     disp = np.empty((B, 9, n_phi, n_l))
@@ -218,23 +224,30 @@ def _transition_costs(space, checker, cost, k0, k1, start_xy, phi_g, l_g, limit)
     return tc.reshape(B, 9, n_phi * n_l)
 
 
-def _trace(space: TrackingSpace, back: np.ndarray, node: int, k_end: int, phi_s: float, l_s: float):
-    """Follow the move codes back from node ``node`` of slice ``k_end`` to the start."""
+def _trace(space: TrackingSpace, back: np.ndarray, node: int, k_end: int, phi_s: float | None, l_s: float | None):
+    """Follow the move codes back from node ``node`` of slice ``k_end`` to slice 0.
+
+    Slice 0 is the given start ``(phi_s, l_s)`` (possibly off the grid) or, when those
+    are None, the grid node the trace arrives at.
+    """
     n_l = space.n_l
     i, j = divmod(node, n_l)
-    ii = np.empty(k_end, dtype=np.int64)
-    jj = np.empty(k_end, dtype=np.int64)
+    ii = np.empty(k_end + 1, dtype=np.int64)
+    jj = np.empty(k_end + 1, dtype=np.int64)
     for k in range(k_end, 0, -1):
-        ii[k - 1], jj[k - 1] = i, j
+        ii[k], jj[k] = i, j
         m = int(back[k, i * n_l + j])
         i -= int(_DI[m])
         j -= int(_DJ[m])
-    phi = np.concatenate([[phi_s], space.phi[ii]])
-    l = np.concatenate([[l_s], space.l[jj]])
+    ii[0], jj[0] = i, j
+    phi = space.phi[ii].astype(float)
+    l = space.l[jj].astype(float)
+    if phi_s is not None:
+        phi[0], l[0] = phi_s, l_s
     return phi, l
 
 
-def _reasons_at(space, checker, k, reach, c_prev, start_xy, limit) -> dict[str, int]:
+def _reasons_at(space, checker, k, reach) -> dict[str, int]:
     """Rejected candidates at slice ``k``: the grid neighbours of the reachable nodes of
     slice ``k - 1`` (each counted once, under its first failing check; config-legal ones
     that no reachable source can reach within the speed bound count as ``speed``), plus
@@ -262,10 +275,7 @@ def _failed(space, status, k, rc, phi, l, expanded, generated) -> SearchResult:
 
 def _partial(space, status, back, c_prev, k_last, phi_s, l_s, rc, expanded, generated) -> SearchResult:
     """Optimal path to the cheapest node of slice ``k_last`` and the failure at ``k_last + 1``."""
-    if k_last == 0:
-        phi, l = np.array([phi_s]), np.array([l_s])
-    else:
-        phi, l = _trace(space, back, int(np.argmin(c_prev)), k_last, phi_s, l_s)
+    phi, l = _trace(space, back, int(np.argmin(c_prev)), k_last, phi_s, l_s)
     k = min(k_last + 1, space.n_t - 1)
     t = float(space.trajectory.t[k])
     if status == "timeout":

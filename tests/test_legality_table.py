@@ -15,21 +15,22 @@ from camtrack.guide import plan_guide
 from camtrack.legality_table import SliceLegality
 from camtrack.params import Params, Weights
 from camtrack.planner import track
-from camtrack.scene import SceneError
 from camtrack.space import TargetTrajectory, TrackingSpace
 from camtrack.validity import ValidityChecker
 
 WEIGHTS = [Weights(distance=100), Weights(distance=0, direction=100), Weights(distance=0, movement=100)]
 
 
+def _tour_params(sid: str) -> Params:
+    """The parameters a bundled scene's tour is planned with (its overrides included)."""
+    scene = bundled_scenes()[sid]
+    p = Params.from_dict(dict(scene.tour.params))
+    return replace(p, guide_heading_deg=scene.tour.heading_deg)
+
+
 def _bundled_trajectory(sid: str, params: Params) -> tuple:
     scene = bundled_scenes()[sid]
-    if scene.tour is None:
-        pytest.skip(f"bundled scene {sid!r} has no tour")
-    try:
-        g = plan_guide(scene, scene.tour.waypoints, params)
-    except SceneError as e:  # a broken tour is that scene's problem, not the table's
-        pytest.skip(f"bundled scene {sid!r}: its tour cannot be planned ({e})")
+    g = plan_guide(scene, scene.tour.waypoints, params)  # every bundled tour plans (test_bundled)
     return scene, TargetTrajectory(g.t, g.xy, g.theta)
 
 
@@ -46,7 +47,7 @@ def _assert_table_exact(scene, traj, params, ks) -> None:
 
 @pytest.mark.parametrize("sid", sorted(bundled_scenes()))
 def test_table_equals_compute_on_bundled_scenes(sid):
-    params = Params()
+    params = _tour_params(sid)
     scene, traj = _bundled_trajectory(sid, params)
     ks = np.arange(0, traj.n, 3)  # every third slice: all of their 1,241 nodes
     _assert_table_exact(scene, traj, params, ks)
@@ -73,7 +74,7 @@ def test_slice_table_is_lazy_and_exact():
 @pytest.mark.parametrize("sid", sorted(bundled_scenes()))
 @pytest.mark.parametrize("planner", ["bfp", "optimal"])
 def test_modes_give_identical_plans_on_bundled_scenes(sid, planner):
-    params = Params()
+    params = _tour_params(sid)
     scene, traj = _bundled_trajectory(sid, params)
     for w in (WEIGHTS if planner == "bfp" else WEIGHTS[:1]):
         out = [track(scene, traj, weights=w, params=replace(params, legality=m), planner=planner)

@@ -149,3 +149,13 @@ def test_ok_plans_pass_exact_validator_on_random_problems(seed, n_obs, planner):
         _assert_feasible_path(TrackingSpace(traj, SMALL), scene, res, MotionChecker(TrackingSpace(traj, SMALL)).limit)
         assert np.all(np.abs(camera[:, 5]) <= SMALL.fov_half_angle + 1e-9)
         assert len(ks) == traj.n
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**31 - 1), n_obs=st.integers(0, 20), w=st.sampled_from(WEIGHTS))
+def test_feasible_iff_bfp(seed, n_obs, w):
+    # BFP keeps every legal start in OPEN and does not mark speed-only rejections visited,
+    # so it is complete over the grid, like the DP: both find a path or neither does.
+    scene, traj = random_problem(seed, n_obstacles=n_obs)
+    _, _, bfp, opt = _searches(scene, traj, SMALL, w)
+    assert (bfp.status == "ok") == (opt.status == "ok")
