@@ -56,6 +56,7 @@ def smooth_path(
         return phi, l, 0
     ks = np.arange(n)
     cam = space.camera_xy(ks, phi, l)
+    fast = _FastTry(space, checker, motion, cost, max_window)
     replaced = 0
     a = 0
     while a < n - 2:
@@ -63,24 +64,12 @@ def smooth_path(
         span = 2
         while span <= max_window and a + span < n:
             b = a + span
-            inner = np.arange(a + 1, b)
-            frac = (inner - a) / (b - a)
-            nphi = phi[a] + frac * (phi[b] - phi[a])
-            nl = l[a] + frac * (l[b] - l[a])
-            codes = checker.compute(inner, nphi, nl)
-            if np.any(codes != Reason.LEGAL):
+            got = fast.attempt(a, b, phi, l, cam)
+            if got is None:  # a sample too close to a boundary for the kernels: exact path
+                got = _attempt_exact(space, checker, motion, cost, a, b, phi, l, cam)
+            if got is False:
                 break
-            ncam = space.camera_xy(inner, nphi, nl)
-            chain = np.vstack([cam[a : a + 1], ncam, cam[b : b + 1]])
-            ndisp = motion.displacement(chain[:-1], chain[1:])
-            if not np.all(motion.ok(ndisp)):
-                break
-            odisp = motion.displacement(cam[a:b], cam[a + 1 : b + 1])
-            old = float(np.sum(cost.step_cost(phi[a + 1 : b + 1], l[a + 1 : b + 1], odisp)))
-            new = float(np.sum(cost.step_cost(np.append(nphi, phi[b]), np.append(nl, l[b]), ndisp)))
-            if not new < old - 1e-12 * max(1.0, abs(old)):
-                break
-            best = (b, nphi, nl, ncam)
+            best = (b, *got)
             span *= 2
         if best is None:
             a += 1
@@ -92,6 +81,61 @@ def smooth_path(
         replaced += 1
         a = b
     return phi, l, replaced
+
+
+class _FastTry:
+    """Smoothing attempts decided by :func:`camtrack.kernels.segment_try`."""
+
+    def __init__(self, space, checker, motion, cost, max_window):
+        from camtrack.geometry import EPS
+        from camtrack.kernels import segment_try
+
+        self._try = segment_try
+        p = space.params
+        m, v, bounds = checker._kernel_args()
+        w = cost.weights
+        self._head = (space.trajectory.xy, space.trajectory.theta, p.phi0, p.phi_half_range, p.l_min, p.l_max,
+                      bounds, p.camera_radius + EPS, p.must_see_width,
+                      m.edges, m.start, m.items, m.inside, m.origin[0], m.origin[1], m.cell, m.shape[0], m.shape[1],
+                      v.edges, v.bbox, np.arange(len(v.edges), dtype=np.int64), v.start, v.items, v.inside,
+                      v.origin[0], v.origin[1], v.cell, v.shape[0], v.shape[1],
+                      motion.limit, w.direction, w.distance, w.movement, cost._f2_scale, cost._f3_scale,
+                      cost._f4_scale, p.l0)
+        self._out = tuple(np.empty(max_window) for _ in range(4))
+        self.checker = checker
+
+    def attempt(self, a, b, phi, l, cam):
+        """(phi, l, cam) of the new samples, False when the step is refused, None when undecided."""
+        status = self._try(a, b, phi, l, cam[:, 0], cam[:, 1], *self._head, *self._out)
+        self.checker.evaluated += b - a - 1
+        if status == 2:
+            return None
+        if status == 1:
+            return False
+        m = b - a - 1
+        op, ol, ox, oy = (arr[:m].copy() for arr in self._out)
+        return op, ol, np.column_stack([ox, oy])
+
+
+def _attempt_exact(space, checker, motion, cost, a, b, phi, l, cam):
+    """The same attempt as :func:`camtrack.kernels.segment_try`, through shapely."""
+    inner = np.arange(a + 1, b)
+    frac = (inner - a) / (b - a)
+    nphi = phi[a] + frac * (phi[b] - phi[a])
+    nl = l[a] + frac * (l[b] - l[a])
+    if np.any(checker.compute(inner, nphi, nl) != Reason.LEGAL):
+        return False
+    ncam = space.camera_xy(inner, nphi, nl)
+    chain = np.vstack([cam[a : a + 1], ncam, cam[b : b + 1]])
+    ndisp = motion.displacement(chain[:-1], chain[1:])
+    if not np.all(motion.ok(ndisp)):
+        return False
+    odisp = motion.displacement(cam[a:b], cam[a + 1 : b + 1])
+    old = float(np.sum(cost.step_cost(phi[a + 1 : b + 1], l[a + 1 : b + 1], odisp)))
+    new = float(np.sum(cost.step_cost(np.append(nphi, phi[b]), np.append(nl, l[b]), ndisp)))
+    if not new < old - 1e-12 * max(1.0, abs(old)):
+        return False
+    return nphi, nl, ncam
 
 
 def view_angles(cam_xy: np.ndarray, target_xy: np.ndarray, fov_half_angle: float, *,

@@ -32,13 +32,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from camtrack.cost import CostModel
-from camtrack.space import NEIGHBOUR_OFFSETS, TrackingSpace
+from camtrack.geometry import EPS as _EPS
+from camtrack.space import TrackingSpace
 from camtrack.validity import REASONS, MotionChecker, Reason, ValidityChecker
 
 __all__ = ["SearchFailure", "SearchResult", "SingleQueue", "TwoLevelQueue", "best_first_search", "reason_counts"]
 
-_DI = NEIGHBOUR_OFFSETS[:, 0]
-_DJ = NEIGHBOUR_OFFSETS[:, 1]
 _START = -1  # a given (possibly off-grid) start configuration
 _ROOT = -2  # the parent of the first configuration of a path
 
@@ -135,6 +134,78 @@ class SingleQueue:
     def pop(self) -> tuple[int, float, int]:
         f, _, k, node = heapq.heappop(self._heap)
         return k, f, node
+
+
+class _Expander:
+    """Generates the 9 neighbours of a configuration: candidates, legality, speed, cost.
+
+    The work runs in one compiled call (:func:`camtrack.kernels.expand`); candidates the
+    kernels cannot decide within ``DELTA`` of a boundary are decided here by the shapely
+    path, so legality is exactly :meth:`ValidityChecker.compute`'s in both modes.
+    """
+
+    def __init__(self, space, checker, motion, cost, visited, reasons) -> None:
+        from camtrack.kernels import expand
+
+        self._expand = expand
+        self.space, self.checker, self.reasons, self.visited = space, checker, reasons, visited
+        p = space.params
+        m, v, bounds = checker._kernel_args()
+        self._geo = (p.phi0, p.phi_half_range, p.l_min, p.l_max, bounds, p.camera_radius + _EPS, p.must_see_width,
+                     m.edges, m.start, m.items, m.inside, m.origin[0], m.origin[1], m.cell, m.shape[0], m.shape[1],
+                     v.edges, v.bbox, np.arange(len(v.edges), dtype=np.int64), v.start, v.items, v.inside,
+                     v.origin[0], v.origin[1], v.cell, v.shape[0], v.shape[1])
+        w = cost.weights
+        self._cost = (motion.limit, w.time, w.direction, w.distance, w.movement, cost._f2_scale, cost._f3_scale,
+                      cost._f4_scale, p.l0)
+        self.limit = motion.limit
+        self.cost = cost
+        self._ids = np.empty(9, np.int64)
+        self._f = np.empty(9)
+        self._cx = np.empty(9)
+        self._cy = np.empty(9)
+        self._amb = (np.empty(9, np.int64), np.empty(9), np.empty(9), np.empty(9), np.empty(9))
+        self._empty = np.zeros(1, np.uint8)
+        self._legal_lists: tuple = ((), (), (), ())
+
+    def expand(self, k: int, i: int, j: int, qx: float, qy: float) -> tuple[int, int, int]:
+        sp = self.space
+        table = self.checker.slice_table(k + 1) if self.checker.mode == "table" else self._empty
+        nl, na, best, n_gen = self._expand(k, i, j, qx, qy, sp.n_t, sp.n_phi, sp.n_l, sp.phi, sp.l, sp.trajectory.xy,
+                                    sp.trajectory.theta, self.visited, table, self.checker.mode == "table",
+                                    *self._geo, *self._cost, self.reasons, self._ids, self._f, self._cx, self._cy,
+                                    *self._amb)
+        self.checker.evaluated += nl + na
+        ids, fs, cxs, cys = (self._ids[:nl].tolist(), self._f[:nl].tolist(), self._cx[:nl].tolist(),
+                             self._cy[:nl].tolist())
+        if na:
+            nl, best = self._resolve(k + 1, na, ids, fs, cxs, cys, best)
+        self._legal_lists = (ids, fs, cxs, cys)
+        return nl, n_gen, best
+
+    def legal(self, nl: int) -> tuple[list, list, list, list]:
+        return self._legal_lists
+
+    def _resolve(self, kn, na, ids, fs, cxs, cys, best):
+        a_ids, a_disp, a_f, a_cx, a_cy = (arr[:na].copy() for arr in self._amb)
+        sp = self.space
+        _, i, j = sp.unravel(a_ids)
+        codes = self.checker.compute(kn, sp.phi[i], sp.l[j])
+        for a in range(na):
+            code = int(codes[a])
+            if code == Reason.LEGAL and a_disp[a] > self.limit:
+                self.reasons[kn, Reason.SPEED] += 1
+                continue
+            self.visited[a_ids[a]] = True
+            self.reasons[kn, code] += 1
+            if code == Reason.LEGAL:
+                ids.append(int(a_ids[a]))
+                fs.append(float(a_f[a]))
+                cxs.append(float(a_cx[a]))
+                cys.append(float(a_cy[a]))
+        if ids:
+            best = min(range(len(ids)), key=fs.__getitem__)
+        return len(ids), best
 
 
 def reason_counts(codes: np.ndarray) -> dict[str, int]:
@@ -238,11 +309,10 @@ def best_first_search(
         return SearchResult("ok", phi, l, 0, generated)
     deepest, deepest_cost = 0, float("inf")
     expanded = 0
-    phi_grid, l_grid = space.phi, space.l
-    limit = motion.limit
     goal: int | None = None
 
     push = open_list.push
+    ex = _Expander(space, checker, motion, cost, visited, reasons)
     while open_list:
         k, _, q = open_list.pop()  # FIRST
         expanded += 1
@@ -254,50 +324,23 @@ def best_first_search(
         if q == _START:
             i, j = i_s, j_s
         else:
-            rem = q - k * ss
-            i, j = divmod(rem, n_l)
+            i, j = divmod(q - k * ss, n_l)
         _, qx, qy = info[q]
         kn = k + 1
-        ci = i + _DI
-        cj = j + _DJ
-        inside = (ci >= 0) & (ci < n_phi) & (cj >= 0) & (cj < n_l)
-        if not inside.all():
-            reasons[kn, Reason.BOUNDS] += int((~inside).sum())
-            ci = ci[inside]
-            cj = cj[inside]
-        ids = kn * ss + ci * n_l + cj
-        fresh = ~visited[ids]
-        if not fresh.all():
-            ids, ci, cj = ids[fresh], ci[fresh], cj[fresh]
-        if len(ids) == 0:
+        nl, n_gen, best = ex.expand(k, i, j, qx, qy)
+        generated += n_gen
+        if nl == 0:
             continue
-        generated += len(ids)
-        codes = checker.grid_reasons(kn, ci, cj)
-        phis = phi_grid[ci]
-        ls = l_grid[cj]
-        cam = space.camera_xy(kn, phis, ls)
-        disp = np.hypot(cam[:, 0] - qx, cam[:, 1] - qy)
-        too_fast = (codes == Reason.LEGAL) & (disp > limit)
-        if too_fast.any():
-            codes = np.where(too_fast, np.uint8(Reason.SPEED), codes)
-            visited[ids[~too_fast]] = True
-        else:
-            visited[ids] = True
-        reasons[kn] += np.bincount(codes, minlength=5)
-        legal = np.nonzero(codes == Reason.LEGAL)[0]
-        if len(legal) == 0:
-            continue
-        f = cost.node_cost(kn, phis[legal], ls[legal], disp[legal])
-        for a, fa in zip(legal.tolist(), f.tolist()):
-            node = int(ids[a])
-            info[node] = (q, float(cam[a, 0]), float(cam[a, 1]))
+        ids, fs, cxs, cys = ex.legal(nl)
+        for node, fa, cx, cy in zip(ids, fs, cxs, cys):
+            info[node] = (q, cx, cy)
             push(kn, fa, node)
-        fmin = float(np.min(f))
+        fmin = fs[best]
         if kn > deepest or (kn == deepest and fmin < deepest_cost):
             deepest, deepest_cost = kn, fmin
-            deepest_node = int(ids[legal[int(np.argmin(f))]])
+            deepest_node = ids[best]
         if kn == n_t - 1:
-            goal = int(ids[legal[int(np.argmin(f))]])
+            goal = ids[best]
             break
     if goal is None:
         return _partial(space, "infeasible", info, deepest_node, deepest, reasons, expanded, generated, phi_s, l_s)

@@ -67,7 +67,10 @@ class ValidityChecker:
         self._width = space.params.must_see_width
         self._tables: dict[int, np.ndarray] = {}
         self._slicer = None
+        self._kernel = None
+        self._local: dict[int, np.ndarray] = {}
         self.evaluated = 0
+        self.ambiguous = 0
 
     def compute(self, k: int | np.ndarray, phi: np.ndarray, l: np.ndarray) -> np.ndarray:
         """Reason codes (n,) uint8 for configurations at slice(s) ``k``, computed exactly.
@@ -96,6 +99,73 @@ class ValidityChecker:
             tri = cone_triangles(cam[idx], target, self._width)
             clear = triangles_clear(tri, self._view)
             codes[idx[~clear]] = Reason.OCCLUSION
+        return codes
+
+    def _kernel_args(self):
+        if self._kernel is None:
+            from camtrack.kernels import EdgeGrid
+
+            cache = self.scene.__dict__.setdefault("_edge_grids", {})
+            if "motion" not in cache:
+                cache["motion"] = EdgeGrid.build(self._motion, self.scene.bounds)
+                cache["view"] = EdgeGrid.build(self._view, self.scene.bounds)
+            m, v = cache["motion"], cache["view"]
+            p = self.space.params
+            self._reach = p.l_max + p.must_see_width + p.camera_radius + 1.0
+            self._kernel = (m, v, np.asarray(self.scene.bounds, dtype=float))
+        return self._kernel
+
+    def _view_local(self, k: int | np.ndarray) -> np.ndarray:
+        """View edges that cones at slice(s) ``k`` can meet (bounding boxes near the target)."""
+        m, v, _ = self._kernel_args()
+        txy = self.space.trajectory.xy
+        if np.ndim(k) == 0:
+            k = int(k)
+            loc = self._local.get(k)
+            if loc is None:
+                loc = v.near(float(txy[k, 0]), float(txy[k, 1]), self._reach)
+                if len(self._local) > 4096:
+                    self._local.clear()
+                self._local[k] = loc
+            return loc
+        pts = txy[np.asarray(k)]
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        c = (lo + hi) / 2
+        return v.near(float(c[0]), float(c[1]), self._reach + float(np.hypot(*(hi - lo))) / 2)
+
+    def fast(self, k: int | np.ndarray, phi: np.ndarray, l: np.ndarray) -> np.ndarray:
+        """The same codes as :meth:`compute`, decided by the compiled kernels.
+
+        Configurations within ``DELTA`` of a decision boundary come back ambiguous from the
+        kernel and are decided by :meth:`compute`, so the answers are identical.
+        """
+        from camtrack.kernels import AMBIGUOUS, classify
+
+        phi = np.asarray(phi, dtype=float)
+        l = np.asarray(l, dtype=float)
+        n = len(phi)
+        m, v, bounds = self._kernel_args()
+        tr = self.space.trajectory
+        if np.ndim(k) == 0:
+            kk = int(k)
+            tx = np.full(n, tr.xy[kk, 0])
+            ty = np.full(n, tr.xy[kk, 1])
+            th = np.full(n, tr.theta[kk])
+        else:
+            ka = np.asarray(k)
+            tx, ty, th = tr.xy[ka, 0], tr.xy[ka, 1], tr.theta[ka]
+        in_range = self.space.in_range(phi, l)
+        codes = classify(tx, ty, th, phi, l, in_range, bounds, self._radius + EPS, self._width,
+                         m.edges, m.start, m.items, m.inside, m.origin[0], m.origin[1], m.cell, m.shape[0], m.shape[1],
+                         v.edges, v.bbox, self._view_local(k), v.start, v.items, v.inside, v.origin[0], v.origin[1],
+                         v.cell, v.shape[0], v.shape[1])
+        amb = np.nonzero(codes == AMBIGUOUS)[0]
+        if len(amb):
+            self.ambiguous += len(amb)
+            kk = k if np.ndim(k) == 0 else np.asarray(k)[amb]
+            codes[amb] = self.compute(kk, phi[amb], l[amb])
+            self.evaluated -= len(amb)
+        self.evaluated += n
         return codes
 
     def slice_table(self, k: int, *, block: int = 8) -> np.ndarray:
@@ -138,7 +208,7 @@ class ValidityChecker:
         sp = self.space
         if self.mode == "table":
             return self.slice_table(k)[i * sp.n_l + j]
-        return self.compute(k, sp.phi[i], sp.l[j])
+        return self.fast(k, sp.phi[i], sp.l[j])
 
 
 class MotionChecker:
