@@ -501,3 +501,73 @@ def segment_try(a, b, phi, l, camx, camy, txy, theta, phi0, half, l_min, l_max, 
     if new < old - 1e-12 * max(1.0, abs(old)):
         return 0
     return 1
+
+
+@nb.njit(cache=True)
+def dp_slice(k, c_prev, legal_codes, n_phi, n_l, phi_grid, l_grid, txy, theta, from_start, sx, sy, limit,
+             w_dir, w_dist, w_mov, f2s, f3s, f4s, phi0, l0, c_new, back_row):
+    """One forward step of the optimal planner's dynamic programme, into slice ``k``.
+
+    ``c_new[t] = min over the 9 moves m of c_prev[source(t, m)] + step_cost(t, m)`` over
+    legal targets, in-grid sources and moves within the speed bound (``inf`` if none);
+    ``back_row[t]`` is the first minimising move (numpy's argmin order). With
+    ``from_start`` every move leaves from the (possibly off-grid) start at (sx, sy).
+
+    Returns
+    -------
+    (n_reachable, n_transitions)
+        Reachable nodes of slice k - 1 and the in-grid moves they generate.
+    """
+    kp = k - 1
+    n = n_phi * n_l
+    px = np.empty(n)
+    py = np.empty(n)
+    n_reach = 0
+    n_trans = 0
+    for i in range(n_phi):
+        for j in range(n_l):
+            s = i * n_l + j
+            b = theta[kp] + math.pi + phi_grid[i]
+            px[s] = txy[kp, 0] + l_grid[j] * math.cos(b)
+            py[s] = txy[kp, 1] + l_grid[j] * math.sin(b)
+            if c_prev[s] < np.inf:
+                n_reach += 1
+                for di in range(-1, 2):
+                    for dj in range(-1, 2):
+                        if 0 <= i + di < n_phi and 0 <= j + dj < n_l:
+                            n_trans += 1
+    for i in range(n_phi):
+        for j in range(n_l):
+            t = i * n_l + j
+            c_new[t] = np.inf
+            back_row[t] = 0
+            if legal_codes[t] != 0:
+                continue
+            b = theta[k] + math.pi + phi_grid[i]
+            cx = txy[k, 0] + l_grid[j] * math.cos(b)
+            cy = txy[k, 1] + l_grid[j] * math.sin(b)
+            base = w_dir * (abs(phi_grid[i] - phi0) * f2s) + w_dist * (abs(l_grid[j] - l0) * f3s)
+            best = np.inf
+            bm = 0
+            m = 0
+            for di in range(-1, 2):
+                for dj in range(-1, 2):
+                    si, sj = i - di, j - dj
+                    if 0 <= si < n_phi and 0 <= sj < n_l:
+                        s = si * n_l + sj
+                        cp = c_prev[s]
+                        if cp < np.inf:
+                            if from_start:
+                                ox, oy = sx, sy
+                            else:
+                                ox, oy = px[s], py[s]
+                            disp = math.sqrt((cx - ox) ** 2 + (cy - oy) ** 2)
+                            if disp <= limit:
+                                c = cp + (base + w_mov * (disp * f4s))
+                                if c < best:
+                                    best = c
+                                    bm = m
+                    m += 1
+            c_new[t] = best
+            back_row[t] = bm
+    return n_reach, n_trans

@@ -164,27 +164,31 @@ def optimal_search(
     expanded = 0
     generated = 1
     k_done = 0  # last slice whose cost-to-come is known
+    from camtrack.kernels import dp_slice
+
+    w = cost.weights
+    p = space.params
+    cargs = (limit, w.direction, w.distance, w.movement, cost._f2_scale, cost._f3_scale, cost._f4_scale, p.phi0, p.l0)
+    txy, theta = space.trajectory.xy, space.trajectory.theta
+    sx, sy = (float(start_xy[0]), float(start_xy[1])) if start_xy is not None else (0.0, 0.0)
+    c_new = np.empty(n)
+    back_row = np.empty(n, dtype=np.int8)
     for k0 in range(1, n_t, block):
         k1 = min(k0 + block, n_t)
-        tc = _transition_costs(space, checker, cost, k0, k1, start_xy, phi_g, l_g, limit)  # (B, 9, n)
+        tables = checker.slice_tables(k0, k1)  # (B, n) reason codes
         for b in range(k1 - k0):
             k = k0 + b
             if deadline is not None and time.monotonic() > deadline:
                 return _partial(space, "timeout", back, c_prev, k_done, phi_s, l_s, None, expanded, generated)
-            reach = np.isfinite(c_prev)
-            n_reach = int(np.count_nonzero(reach))
+            n_reach, n_trans = dp_slice(k, c_prev, tables[b], n_phi, n_l, space.phi, space.l, txy, theta,
+                                        k == 1 and start_xy is not None, sx, sy, *cargs, c_new, back_row)
             expanded += n_reach
-            generated += int(nb_count @ reach)
-            cpad2[1:-1, 1:-1] = c_prev.reshape(n_phi, n_l)
-            cand = cpad[gidx]
-            cand += tc[b]
-            mv = np.argmin(cand, axis=0)
-            c_new = cand[mv, cols]
+            generated += n_trans
             if not np.isfinite(c_new).any():
-                rc = _reasons_at(space, checker, k, reach)
+                rc = _reasons_at(space, checker, k, np.isfinite(c_prev))
                 return _partial(space, "infeasible", back, c_prev, k - 1, phi_s, l_s, rc, expanded, generated)
-            back[k] = mv
-            c_prev = c_new
+            back[k] = back_row
+            c_prev = c_new.copy()
             k_done = k
             if progress is not None and k % _PROGRESS_EVERY == 0:
                 progress(k / (n_t - 1))
