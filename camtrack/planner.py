@@ -25,7 +25,7 @@ from camtrack.space import TargetTrajectory, TrackingSpace
 from camtrack.tracking import SearchFailure, SearchResult, best_first_search
 from camtrack.validity import MotionChecker, ValidityChecker
 
-__all__ = ["PLANNERS", "plan_tour", "track"]
+__all__ = ["PLANNERS", "plan_tour", "track", "warm_up"]
 
 PLANNERS = ("bfp", "optimal")
 
@@ -190,3 +190,20 @@ def deg_start(start: dict | None) -> tuple[float, float] | None:
     if start is None:
         return None
     return (math.radians(float(start.get("phi_deg", 0.0))), float(start["l"]))
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) every planning kernel by planning a tiny tour.
+
+    The first plan in a fresh process otherwise pays for it (seconds when nothing is
+    cached). Returns the milliseconds it took.
+    """
+    t0 = time.perf_counter()
+    scene = Scene.from_dict({
+        "name": "warm-up", "bounds": [0, 0, 80, 60],
+        "obstacles": [{"id": "wall", "polygon": [[30, 40], [34, 40], [34, 44], [30, 44]]},
+                      {"id": "curtain", "polygon": [[50, 10], [52, 10], [52, 14], [50, 14]], "blocks": "view"}],
+        "tour": {"waypoints": [[20, 30], [40, 30]]}})
+    for planner in PLANNERS:
+        plan_tour(scene, planner=planner)
+    return (time.perf_counter() - t0) * 1e3
