@@ -59,7 +59,6 @@ from camtrack.scene.model import Scene, SceneError
 
 __all__ = ["GuideError", "GuidePath", "plan_guide", "segments_clear"]
 
-_QUAD_SEGS = 8  # shapely's default buffer resolution (segments per quarter circle)
 
 
 class GuideError(SceneError):
@@ -188,34 +187,19 @@ def _clear_centres(
     )
     if geom is None or not free.any():
         return free
-    r_idx, c_idx = np.nonzero(free)
-    px, py = xs[c_idx], ys[r_idx]
-    if clearance > 0:
-        # GEOS approximates each arc of the buffer by chords spanning at most 1.5 times
-        # the angle quantum (pi / 2 / quad_segs); a buffer of r / cos(0.75 * quantum)
-        # therefore contains the exact r-neighbourhood (2 % margin for GEOS's input
-        # simplification). Outside it: clear. Inside the r * 0.98 buffer: blocked.
-        # The thin band in between is decided by exact distances.
-        quantum = math.pi / 2 / _QUAD_SEGS
-        outer = shapely.buffer(geom, clearance * 1.02 / math.cos(0.75 * quantum), quad_segs=_QUAD_SEGS)
-        shapely.prepare(outer)
-        maybe = shapely.contains_xy(outer, px, py)
-        if maybe.any():
-            inner = shapely.buffer(geom, clearance * 0.98, quad_segs=_QUAD_SEGS)
-            shapely.prepare(inner)
-            mi = np.nonzero(maybe)[0]
-            blocked_sure = shapely.contains_xy(inner, px[mi], py[mi])
-            band = mi[~blocked_sure]
-            blocked = np.zeros(len(px), dtype=bool)
-            blocked[mi[blocked_sure]] = True
-            if len(band):
-                d = shapely.distance(geom, shapely.points(px[band], py[band]))
-                blocked[band] = d < clearance
-            free[r_idx[blocked], c_idx[blocked]] = False
-    else:
-        # a point guide: a centre is free when it does not touch any obstacle
-        touching = shapely.intersects_xy(geom, px, py)
-        free[r_idx[touching], c_idx[touching]] = False
+    # Exact edge geometry in a compiled kernel; centres within DELTA of the decision
+    # (distance == clearance, or on a boundary) are decided by shapely.
+    from camtrack.kernels import AMBIGUOUS, EdgeGrid, clear_grid, near_cells
+
+    grid = EdgeGrid.build(geom, bounds)
+    codes = clear_grid(xs, ys, float(clearance), near_cells(grid, clearance), grid.edges, grid.start, grid.items,
+                       grid.inside, grid.origin[0], grid.origin[1], grid.cell, grid.shape[0], grid.shape[1])
+    r_amb, c_amb = np.nonzero((codes == AMBIGUOUS) & free)
+    if len(r_amb):
+        pts = shapely.points(xs[c_amb], ys[r_amb])
+        hit = shapely.distance(geom, pts) < clearance if clearance > 0 else shapely.intersects(geom, pts)
+        codes[r_amb, c_amb] = hit.astype(np.uint8)
+    free &= codes == 0
     return free
 
 

@@ -571,3 +571,55 @@ def dp_slice(k, c_prev, legal_codes, n_phi, n_l, phi_grid, l_grid, txy, theta, f
             c_new[t] = best
             back_row[t] = bm
     return n_reach, n_trans
+
+
+def near_cells(grid: EdgeGrid, radius: float) -> np.ndarray:
+    """Cells (nx * ny,) uint8 within ``radius`` (in whole cells) of a cell some edge crosses."""
+    nx, ny = grid.shape
+    crossed = (np.diff(grid.start) > 0).reshape(ny, nx)
+    kc = int(math.ceil((radius + 2 * DELTA) / grid.cell))
+    out = np.zeros((ny + 2 * kc, nx + 2 * kc), dtype=bool)
+    for dy in range(-kc, kc + 1):
+        for dx in range(-kc, kc + 1):
+            out[kc + dy: kc + dy + ny, kc + dx: kc + dx + nx] |= crossed
+    return out[kc: kc + ny, kc: kc + nx].reshape(-1).astype(np.uint8)
+
+
+@nb.njit(cache=True, inline="always")
+def _clear_one(x, y, clearance, near, edges, start, items, inside, x0, y0, cell, nx, ny):
+    ix = int((x - x0) // cell)
+    iy = int((y - y0) // cell)
+    if ix < 0 or iy < 0 or ix >= nx or iy >= ny:
+        return 0
+    c = iy * nx + ix
+    if not near[c]:
+        f = inside[c]
+        return 1 if f == 1 else (AMBIGUOUS if f < 0 else 0)
+    if clearance > 0:
+        d = _min_dist(x, y, clearance + 2 * DELTA, edges, start, items, x0, y0, cell, nx, ny)
+        if d < clearance - DELTA:
+            return 1
+        if d <= clearance + DELTA:
+            return AMBIGUOUS
+    ins = _inside(x, y, edges, start, items, inside, x0, y0, cell, nx, ny)
+    return AMBIGUOUS if ins < 0 else ins
+
+
+@nb.njit(cache=True)
+def clear_points(px, py, clearance, near, edges, start, items, inside, x0, y0, cell, nx, ny):
+    """For points (n,): 0 when at least ``clearance`` from the region and outside it,
+    1 when closer or inside, AMBIGUOUS within ``DELTA`` of the decision."""
+    out = np.zeros(len(px), np.uint8)
+    for a in range(len(px)):
+        out[a] = _clear_one(px[a], py[a], clearance, near, edges, start, items, inside, x0, y0, cell, nx, ny)
+    return out
+
+
+@nb.njit(cache=True)
+def clear_grid(xs, ys, clearance, near, edges, start, items, inside, x0, y0, cell, nx, ny):
+    """:func:`clear_points` over the grid of centres ``xs`` x ``ys``; shape (len(ys), len(xs))."""
+    out = np.zeros((len(ys), len(xs)), np.uint8)
+    for r in range(len(ys)):
+        for c in range(len(xs)):
+            out[r, c] = _clear_one(xs[c], ys[r], clearance, near, edges, start, items, inside, x0, y0, cell, nx, ny)
+    return out

@@ -139,22 +139,7 @@ def optimal_search(
         phi_s = l_s = None  # the trace recovers the start node chosen by the DP
 
     n = n_phi * n_l
-    pw = n_l + 2
-    # Flat index into the padded (n_phi + 2, n_l + 2) cost array of the source of move m
-    # into target (i, j): (i - di + 1, j - dj + 1). Shape (9, n).
-    ii, jj = np.meshgrid(np.arange(n_phi), np.arange(n_l), indexing="ij")
-    gidx = ((ii[None] - _DI[:, None, None] + 1) * pw + (jj[None] - _DJ[:, None, None] + 1)).reshape(9, n)
-    # In-grid neighbours of each node: transitions a reachable node generates.
-    nb = np.zeros((n_phi + 2, n_l + 2))
-    nb[1:-1, 1:-1] = 1
-    nb_count = sum(nb[1 - di : 1 - di + n_phi, 1 - dj : 1 - dj + n_l] for di, dj in zip(_DI, _DJ)).reshape(n)
-    phi_g = space.phi[:, None]
-    l_g = space.l[None, :]
     limit = motion.limit
-    cols = np.arange(n)
-
-    cpad = np.full((n_phi + 2) * pw, np.inf)
-    cpad2 = cpad.reshape(n_phi + 2, pw)
     c_prev = np.full(n, np.inf)
     if start is not None:
         c_prev[i_s * n_l + j_s] = 0.0
@@ -196,36 +181,6 @@ def optimal_search(
     if progress is not None:
         progress(1.0)
     return SearchResult("ok", phi, l, expanded, generated, extra={"optimal_cost": float(np.min(c_prev))})
-
-
-def _transition_costs(space, checker, cost, k0, k1, start_xy, phi_g, l_g, limit) -> np.ndarray:
-    """Costs of the 9 moves into every node of slices ``k0 .. k1-1``; ``inf`` if illegal.
-
-    Returns
-    -------
-    ndarray, shape (k1 - k0, 9, n_phi * n_l)
-        ``step_cost(phi, l, d)`` of the move, ``inf`` where the target node is illegal,
-        the source lies off the grid, or the displacement exceeds ``limit``.
-    """
-    n_phi, n_l = space.n_phi, space.n_l
-    B = k1 - k0
-    ks = np.arange(k0 - 1, k1)
-    pos = space.camera_xy(ks[:, None, None], phi_g[None], l_g[None])  # (B+1, n_phi, n_l, 2)
-    posp = np.full((B + 1, n_phi + 2, n_l + 2, 2), np.nan)
-    posp[:, 1:-1, 1:-1] = pos
-    if k0 == 1 and start_xy is not None:  # the start may be off the grid: every move into slice 1 leaves from it
-        posp[0] = start_xy
-    tgt = pos[1:]
-    disp = np.empty((B, 9, n_phi, n_l))
-    for m, (di, dj) in enumerate(zip(_DI, _DJ)):
-        src = posp[:-1, 1 - di : 1 - di + n_phi, 1 - dj : 1 - dj + n_l]
-        d = tgt - src
-        disp[:, m] = np.hypot(d[..., 0], d[..., 1])
-    legal = checker.slice_tables(k0, k1).reshape(B, 1, n_phi, n_l) == Reason.LEGAL
-    with np.errstate(invalid="ignore"):
-        ok = (disp <= limit) & legal
-    tc = np.where(ok, cost.step_cost(phi_g, l_g, np.where(ok, disp, 0.0)), np.inf)
-    return tc.reshape(B, 9, n_phi * n_l)
 
 
 def _trace(space: TrackingSpace, back: np.ndarray, node: int, k_end: int, phi_s: float | None, l_s: float | None):

@@ -265,7 +265,6 @@ def best_first_search(
     n_t, n_phi, n_l = space.shape
     if n_t < 1:
         raise ValueError("empty trajectory")
-    t_arr = space.trajectory.t
     ss = space.slice_size
     reasons = np.zeros((n_t, 5), dtype=np.int64)
 

@@ -73,7 +73,8 @@ from typing import Any
 import numpy as np
 import shapely
 
-from camtrack.scene.model import BLOCKS, Obstacle, Scene, SceneError, _finite_points, _open_ring
+from camtrack.scene.model import (BLOCKS, DEFAULT_LIMITS, Obstacle, Scene, SceneError, SceneLimits, _finite_points,
+                                  _open_ring, count_points)
 from camtrack.scene.raster import polygon_obstacles
 
 __all__ = ["EARTH_RADIUS_M", "geojson_to_scene", "project_lonlat", "scene_to_geojson"]
@@ -264,6 +265,7 @@ def geojson_to_scene(
     margin: float = 1.0,
     outside_blocks: str | None = "both",
     wall_thickness: float = 0.15,
+    limits: SceneLimits | None = None,
 ) -> Scene:
     """Import a GeoJSON FeatureCollection (camtrack or WRLD indoor dialect).
 
@@ -303,6 +305,12 @@ def geojson_to_scene(
         name = doc.get("name") if isinstance(doc.get("name"), str) else "geojson"
     if not isinstance(name, str):
         raise SceneError("name", "must be a string")
+    limits = limits or DEFAULT_LIMITS
+    feats_raw = doc.get("features")
+    if isinstance(feats_raw, list):
+        limits.check(obstacles=len(feats_raw), where="features")
+    limits.check(vertices=count_points(feats_raw if feats_raw is not None else doc.get("geometry"),
+                                       limits.max_vertices), where="features")
     planar = _is_planar(doc)
     features = _read_features(doc)
     bbox = _bbox(doc)
@@ -389,7 +397,7 @@ def geojson_to_scene(
     if not isinstance(extra, dict):
         raise SceneError("extra", "must be an object")
     scene = Scene(name, bounds, tuple(obstacles), tour, units if planar else "m", description, dict(extra))
-    scene.validate()
+    scene.validate(limits=limits)
     return scene
 
 

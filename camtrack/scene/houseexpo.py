@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from camtrack.scene.model import Scene, SceneError, _finite_points, _open_ring
+from camtrack.scene.model import DEFAULT_LIMITS, Scene, SceneError, SceneLimits, _finite_points, _open_ring
 from camtrack.scene.raster import polygon_obstacles
 
 __all__ = ["houseexpo_to_scene"]
@@ -34,7 +34,8 @@ def _xy(raw: Any, where: str) -> tuple[float, float]:
     return out[0], out[1]
 
 
-def houseexpo_to_scene(doc: dict, *, name: str | None = None, margin: float = 0.2) -> Scene:
+def houseexpo_to_scene(doc: dict, *, name: str | None = None, margin: float = 0.2,
+                       limits: SceneLimits | None = None) -> Scene:
     """Import a HouseExpo plan.
 
     Parameters
@@ -64,7 +65,13 @@ def houseexpo_to_scene(doc: dict, *, name: str | None = None, margin: float = 0.
         raise SceneError("margin", f"must be a finite number > 0, got {margin!r}")
     if "verts" not in doc:
         raise SceneError("verts", "missing: not a HouseExpo plan")
+    limits = limits or DEFAULT_LIMITS
+    if isinstance(doc["verts"], list):
+        limits.check(vertices=len(doc["verts"]), where="verts")
     ring = _open_ring(_finite_points(doc["verts"], "verts", min_points=3))
+    n_distinct = len(np.unique(ring, axis=0))
+    if n_distinct < 3:
+        raise SceneError("verts", f"the free-space ring needs at least 3 distinct vertices, has {n_distinct}")
     if name is None:
         name = str(doc["id"]) if isinstance(doc.get("id"), (str, int)) else "houseexpo"
     if not isinstance(name, str):
@@ -101,6 +108,6 @@ def houseexpo_to_scene(doc: dict, *, name: str | None = None, margin: float = 0.
     rooms = doc.get("room_num")
     desc = f"HouseExpo plan {name}" + (f", {rooms} rooms" if isinstance(rooms, int) else "")
     scene = Scene(name=name, bounds=bounds, obstacles=tuple(obstacles), description=desc)
-    scene.validate()
+    scene.validate(limits=limits)
     return scene
 

@@ -22,7 +22,7 @@ from typing import Any
 
 from camtrack.scene.geojson import geojson_to_scene
 from camtrack.scene.houseexpo import houseexpo_to_scene
-from camtrack.scene.model import Scene, SceneError
+from camtrack.scene.model import Scene, SceneError, SceneLimits
 from camtrack.scene.movingai import movingai_to_scene
 from camtrack.scene.ros import parse_ros_yaml, ros_map_to_scene
 
@@ -65,16 +65,16 @@ def _parse_json(filename: str, text: str) -> Any:
         raise SceneError(filename, "invalid JSON: nested too deeply") from None
 
 
-def _json_to_scene(filename: str, doc: Any, *, geojson_only: bool = False) -> Scene:
+def _json_to_scene(filename: str, doc: Any, *, geojson_only: bool = False, limits: SceneLimits | None = None) -> Scene:
     name = _stem(filename)
     if not isinstance(doc, dict):
         raise SceneError(filename, f"expected a JSON object, got {type(doc).__name__}")
     if not geojson_only and ("schema" in doc or "bounds" in doc):
-        return Scene.from_dict(doc)
+        return Scene.from_dict(doc, limits=limits)
     if geojson_only or doc.get("type") in ("FeatureCollection", "Feature"):
-        return geojson_to_scene(doc, name=doc.get("name") if isinstance(doc.get("name"), str) else name)
+        return geojson_to_scene(doc, name=doc.get("name") if isinstance(doc.get("name"), str) else name, limits=limits)
     if "verts" in doc:
-        return houseexpo_to_scene(doc)
+        return houseexpo_to_scene(doc, limits=limits)
     raise SceneError(
         filename,
         "unknown JSON scene format: expected a camtrack.scene/1 document ('schema' / 'bounds'), "
@@ -82,7 +82,8 @@ def _json_to_scene(filename: str, doc: Any, *, geojson_only: bool = False) -> Sc
     )
 
 
-def parse_scene_bytes(filename: str, data: bytes, *, extra_files: dict[str, bytes] | None = None) -> Scene:
+def parse_scene_bytes(filename: str, data: bytes, *, extra_files: dict[str, bytes] | None = None,
+                      limits: SceneLimits | None = None) -> Scene:
     """Parse an uploaded scene file held in memory.
 
     Parameters
@@ -94,6 +95,9 @@ def parse_scene_bytes(filename: str, data: bytes, *, extra_files: dict[str, byte
     extra_files : dict of str to bytes, optional
         Companion files by name, e.g. the image a ROS YAML names (looked up by
         basename).
+    limits : SceneLimits, optional
+        Caps on obstacles and vertices (default ``DEFAULT_LIMITS``), checked in the raw
+        document or the raster before the geometry is built.
 
     Returns
     -------
@@ -114,32 +118,32 @@ def parse_scene_bytes(filename: str, data: bytes, *, extra_files: dict[str, byte
         raise SceneError(filename, f"file of {len(data)} bytes exceeds the limit of {MAX_FILE_BYTES} bytes")
     ext = PurePosixPath(_basename(filename)).suffix.lower()
     try:
-        return _dispatch(filename, ext, data, extra_files or {})
+        return _dispatch(filename, ext, data, extra_files or {}, limits)
     except SceneError as e:
         if e.where.startswith(filename) or e.where.startswith(_basename(filename)):
             raise
         raise SceneError(f"{_basename(filename)}: {e.where}" if e.where else _basename(filename), e.message) from None
 
 
-def _dispatch(filename: str, ext: str, data: bytes, extra: dict[str, bytes]) -> Scene:
+def _dispatch(filename: str, ext: str, data: bytes, extra: dict[str, bytes], limits: SceneLimits | None) -> Scene:
     base = _basename(filename)
     if ext in _IMAGE_EXT:
         raise SceneError(base, "a map image alone is not a scene: upload the ROS map YAML that names it")
     text = _decode(base, data)
     if ext in _JSON_EXT or ext in _GEOJSON_EXT:
-        return _json_to_scene(base, _parse_json(base, text), geojson_only=ext in _GEOJSON_EXT)
+        return _json_to_scene(base, _parse_json(base, text), geojson_only=ext in _GEOJSON_EXT, limits=limits)
     if ext in _YAML_EXT:
-        return _ros_from_memory(base, text, extra)
+        return _ros_from_memory(base, text, extra, limits)
     if ext in _MAP_EXT:
-        return movingai_to_scene(text, name=_stem(base), where=base)
+        return movingai_to_scene(text, name=_stem(base), where=base, limits=limits)
     # unknown extension: sniff
     head = text.lstrip()
     if head.startswith("{"):
-        return _json_to_scene(base, _parse_json(base, text))
+        return _json_to_scene(base, _parse_json(base, text), limits=limits)
     if head.startswith("type ") and "\nmap" in text:
-        return movingai_to_scene(text, name=_stem(base), where=base)
+        return movingai_to_scene(text, name=_stem(base), where=base, limits=limits)
     if head.startswith("image:") or "\nimage:" in text:
-        return _ros_from_memory(base, text, extra)
+        return _ros_from_memory(base, text, extra, limits)
     raise SceneError(
         base,
         "unknown scene format: expected .json (camtrack.scene/1, GeoJSON, HouseExpo), .geojson, "
@@ -147,14 +151,14 @@ def _dispatch(filename: str, ext: str, data: bytes, extra: dict[str, bytes]) -> 
     )
 
 
-def _ros_from_memory(base: str, text: str, extra: dict[str, bytes]) -> Scene:
+def _ros_from_memory(base: str, text: str, extra: dict[str, bytes], limits: SceneLimits | None = None) -> Scene:
     meta = parse_ros_yaml(text, where=f"{base} yaml")
     want = _basename(meta["image"])
     by_base = {_basename(k): v for k, v in extra.items()}
     if want not in by_base:
         have = ", ".join(sorted(by_base)) or "none"
         raise SceneError(f"{base} yaml.image", f"image {want!r} not among the uploaded files ({have})")
-    return ros_map_to_scene(text, by_base[want], name=_stem(base), where=base)
+    return ros_map_to_scene(text, by_base[want], name=_stem(base), where=base, limits=limits)
 
 
 def load_scene(path: str | Path) -> Scene:

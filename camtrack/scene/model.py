@@ -15,6 +15,7 @@ import hashlib
 import json
 import math
 import threading
+import time
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -24,7 +25,11 @@ import shapely
 
 __all__ = [
     "BLOCKS",
+    "MAX_OBSTACLES",
+    "MAX_VERTICES",
     "SCENE_SCHEMA",
+    "SceneLimits",
+    "count_points",
     "Obstacle",
     "Scene",
     "SceneError",
@@ -34,6 +39,8 @@ __all__ = [
 SCENE_SCHEMA = "camtrack.scene/1"
 _CORE_KEYS = frozenset({"schema", "name", "units", "bounds", "obstacles", "tour", "description"})
 BLOCKS = ("both", "motion", "view")
+MAX_VERTICES = 500_000
+MAX_OBSTACLES = 50_000
 
 
 class SceneError(ValueError):
@@ -52,6 +59,70 @@ class SceneError(ValueError):
         self.where = where
         self.message = message
         super().__init__(f"{where}: {message}" if where else message)
+
+
+@dataclass(frozen=True)
+class SceneLimits:
+    """Size limits on a scene, checked before any geometry work.
+
+    Attributes
+    ----------
+    max_vertices : int
+        Most polygon vertices (outer rings and holes, all obstacles) in one scene.
+    max_obstacles : int
+        Most obstacles (or GeoJSON features) in one scene.
+    """
+
+    max_vertices: int = MAX_VERTICES
+    max_obstacles: int = MAX_OBSTACLES
+
+    def check(self, *, obstacles: int | None = None, vertices: int | None = None, where: str = "") -> None:
+        """Raise :class:`SceneError` when a count passes its limit."""
+        if obstacles is not None and obstacles > self.max_obstacles:
+            raise SceneError(where or "obstacles",
+                             f"{obstacles} obstacles exceed the limit of {self.max_obstacles} per scene")
+        if vertices is not None and vertices > self.max_vertices:
+            raise SceneError(where or "obstacles", f"too many polygon vertices: at least {vertices}, "
+                                                   f"the limit is {self.max_vertices} per scene")
+
+
+DEFAULT_LIMITS = SceneLimits()
+
+
+def count_points(obj: Any, limit: int) -> int:
+    """Count [x, y, ...] points (lists starting with a number) anywhere in a parsed JSON
+    value, without parsing them; stops once the count passes ``limit`` (returns limit + 1)."""
+    n = 0
+    stack = [obj]
+    while stack:
+        o = stack.pop()
+        if isinstance(o, dict):
+            stack.extend(o.values())
+        elif isinstance(o, (list, tuple)):
+            if o and isinstance(o[0], (int, float)) and not isinstance(o[0], bool):
+                n += 1
+                if n > limit:
+                    return limit + 1
+            else:
+                stack.extend(o)
+    return n
+
+
+def _raw_vertex_count(raw_obs: list, limit: int) -> int:
+    """Vertices of a camtrack.scene/1 ``obstacles`` list, by list lengths only."""
+    n = 0
+    for o in raw_obs:
+        if not isinstance(o, dict):
+            continue
+        poly = o.get("polygon")
+        if isinstance(poly, list):
+            n += len(poly)
+        holes = o.get("holes")
+        if isinstance(holes, list):
+            n += sum(len(h) for h in holes if isinstance(h, list))
+        if n > limit:
+            return n
+    return n
 
 
 def _finite_points(raw: Any, where: str, *, min_points: int) -> np.ndarray:
@@ -267,8 +338,11 @@ class Scene:
         return hashlib.sha256(text.encode()).hexdigest()
 
     @classmethod
-    def from_dict(cls, doc: Any) -> Scene:
+    def from_dict(cls, doc: Any, *, limits: SceneLimits | None = None) -> Scene:
         """Parse and validate a ``camtrack.scene/1`` document.
+
+        ``limits`` (default :data:`DEFAULT_LIMITS`) caps obstacles and vertices; they are
+        counted in the raw document before anything is parsed.
 
         Raises
         ------
@@ -299,6 +373,9 @@ class Scene:
         raw_obs = doc.get("obstacles", [])
         if not isinstance(raw_obs, list):
             raise SceneError("obstacles", "must be a list")
+        limits = limits or DEFAULT_LIMITS
+        limits.check(obstacles=len(raw_obs))
+        limits.check(vertices=_raw_vertex_count(raw_obs, limits.max_vertices))
         obstacles = []
         for i, o in enumerate(raw_obs):
             where = f"obstacles[{i}]"
@@ -356,18 +433,29 @@ class Scene:
             raise SceneError("description", "must be a string")
         extra = {k: v for k, v in doc.items() if k not in _CORE_KEYS}
         scene = cls(name, bounds, tuple(obstacles), tour, units, description, extra)
-        scene.validate()
+        scene.validate(limits=limits)
         return scene
 
     # ------------------------------------------------------------------ checks
-    def validate(self) -> None:
+    @property
+    def n_vertices(self) -> int:
+        """Polygon vertices over all obstacles (outer rings and holes)."""
+        return sum(len(o.polygon) + sum(len(h) for h in o.holes) for o in self.obstacles)
+
+    def validate(self, *, limits: SceneLimits | None = None) -> None:
         """Check the scene; raise :class:`SceneError` naming the first fault.
+
+        First the sizes against ``limits`` (default :data:`DEFAULT_LIMITS`), then the
+        geometry.
 
         Checks: bounds non-empty; each obstacle has a unique id, a known ``blocks``,
         rings of >= 3 distinct vertices with finite coordinates, no self-intersection,
         non-zero area, and lies inside the bounds; tour waypoints inside the bounds and
         outside motion-blocking obstacles.
         """
+        limits = limits or DEFAULT_LIMITS
+        limits.check(obstacles=len(self.obstacles))
+        limits.check(vertices=self.n_vertices)
         xmin, ymin, xmax, ymax = self.bounds
         if not all(math.isfinite(v) for v in self.bounds):
             raise SceneError("bounds", "non-finite number")
@@ -439,16 +527,23 @@ def _check_ring(ring: np.ndarray, where: str) -> None:
         raise SceneError(where, "zero area: the vertices are collinear")
     ls = shapely.LinearRing(ring)
     if not ls.is_simple:
-        # find the first pair of non-adjacent edges that cross, to name the vertex
+        # find the first pair of non-adjacent edges that cross, to name the vertex: one
+        # spatial-index query per edge (not all pairs), and no more than about a second
         n = len(ring)
-        segs = [shapely.LineString([ring[i], ring[(i + 1) % n]]) for i in range(n)]
+        segs = shapely.linestrings(np.stack([ring, np.roll(ring, -1, axis=0)], axis=1))
+        tree = shapely.STRtree(segs)
+        give_up = time.monotonic() + 1.0
         for i in range(n):
-            for j in range(i + 2, n):
-                if i == 0 and j == n - 1:
-                    continue
-                if segs[i].intersects(segs[j]):
-                    raise SceneError(
-                        f"{where}[{i}]",
-                        f"self-intersecting ring: edge {i}-{(i + 1) % n} crosses edge {j}-{(j + 1) % n}",
-                    )
+            hits = tree.query(segs[i], predicate="intersects")
+            hits = np.sort(hits[hits >= i + 2])
+            if i == 0:
+                hits = hits[hits != n - 1]
+            if len(hits):
+                j = int(hits[0])
+                raise SceneError(
+                    f"{where}[{i}]",
+                    f"self-intersecting ring: edge {i}-{(i + 1) % n} crosses edge {j}-{(j + 1) % n}",
+                )
+            if i % 256 == 255 and time.monotonic() > give_up:
+                break
         raise SceneError(where, "self-intersecting ring")

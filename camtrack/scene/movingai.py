@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from camtrack.scene.model import Scene, SceneError
+from camtrack.scene.model import DEFAULT_LIMITS, Scene, SceneError, SceneLimits
 from camtrack.scene.raster import occupancy_to_obstacles, raster_bounds
 
 __all__ = ["MovingAIMap", "movingai_to_scene", "read_movingai_map"]
@@ -20,6 +20,10 @@ _PASSABLE = frozenset(".GS")
 _BLOCKED = frozenset("@OT")
 _WATER = frozenset("W")
 MAX_CELLS = 16_000_000
+
+
+def _codes(chars: frozenset[str]) -> np.ndarray:
+    return np.array(sorted(ord(c) for c in chars), dtype=np.uint32)
 
 
 @dataclass(frozen=True)
@@ -81,23 +85,25 @@ def read_movingai_map(text: str, *, where: str = "map") -> MovingAIMap:
     rows = lines[i : i + h]
     if len(rows) < h:
         raise SceneError(where, f"truncated: header says {h} rows, found {len(rows)}")
-    passable = np.zeros((h, w), dtype=bool)
-    water = np.zeros((h, w), dtype=bool)
+    cut = []
     for r, row in enumerate(rows):
         row = row.rstrip("\r\n")
         if len(row) < w:
             raise SceneError(f"{where} row {r}", f"has {len(row)} cells, header says {w}")
-        for c, ch in enumerate(row[:w]):
-            if ch in _PASSABLE:
-                passable[r, c] = True
-            elif ch in _WATER:
-                water[r, c] = True
-            elif ch not in _BLOCKED:
-                raise SceneError(f"{where} row {r} column {c}", f"unknown cell character {ch!r}")
+        cut.append(row[:w])
+    # vectorised: one code point per cell (16 million cells parse in well under a second)
+    codes = np.frombuffer("".join(cut).encode("utf-32-le"), dtype="<u4").reshape(h, w)
+    passable = np.isin(codes, _codes(_PASSABLE))
+    water = np.isin(codes, _codes(_WATER))
+    bad = ~(passable | water | np.isin(codes, _codes(_BLOCKED)))
+    if bad.any():
+        r, c = (int(v) for v in np.argwhere(bad)[0])
+        raise SceneError(f"{where} row {r} column {c}", f"unknown cell character {chr(codes[r, c])!r}")
     return MovingAIMap(passable, water)
 
 
-def movingai_to_scene(text: str, *, name: str, cell_size: float = 1.0, where: str | None = None) -> Scene:
+def movingai_to_scene(text: str, *, name: str, cell_size: float = 1.0, where: str | None = None,
+                      limits: SceneLimits | None = None) -> Scene:
     """Import a MovingAI ``.map`` as a :class:`Scene`.
 
     Cell (row r, column c) of the file covers ``x in [c, c + 1) * cell_size`` and
@@ -137,13 +143,15 @@ def movingai_to_scene(text: str, *, name: str, cell_size: float = 1.0, where: st
     m = read_movingai_map(text, where=where or name or "map")
     blocked = ~m.passable & ~m.water
     common = dict(origin=(0.0, 0.0), resolution=float(cell_size), row0_is_top=True)
-    obstacles = occupancy_to_obstacles(blocked, blocks="both", id_prefix="blocked", **common)
-    obstacles += occupancy_to_obstacles(m.water, blocks="motion", id_prefix="water", kind="water", **common)
+    limits = limits or DEFAULT_LIMITS
+    obstacles = occupancy_to_obstacles(blocked, blocks="both", id_prefix="blocked", limits=limits, **common)
+    obstacles += occupancy_to_obstacles(m.water, blocks="motion", id_prefix="water", kind="water", limits=limits,
+                                        **common)
     scene = Scene(
         name=name,
         bounds=raster_bounds(m.passable.shape, origin=(0.0, 0.0), resolution=float(cell_size)),
         obstacles=tuple(obstacles),
         description=f"MovingAI grid map, {m.width} x {m.height} cells of {cell_size:g}",
     )
-    scene.validate()
+    scene.validate(limits=limits)
     return scene

@@ -15,7 +15,7 @@ import math
 import numpy as np
 import shapely
 
-from camtrack.scene.model import BLOCKS, Obstacle, SceneError
+from camtrack.scene.model import BLOCKS, Obstacle, SceneError, SceneLimits
 
 __all__ = ["occupancy_to_obstacles", "polygon_obstacles", "polygon_parts", "raster_bounds"]
 
@@ -33,7 +33,7 @@ def raster_bounds(
     return (x0, y0, x0 + w * resolution, y0 + h * resolution)
 
 
-def _runs_to_boxes(blocked: np.ndarray) -> np.ndarray:
+def _runs_to_boxes(blocked: np.ndarray, max_runs: int | None = None) -> np.ndarray:
     """Merge blocked cells into axis-aligned boxes in cell coordinates.
 
     Parameters
@@ -50,6 +50,11 @@ def _runs_to_boxes(blocked: np.ndarray) -> np.ndarray:
     padded = np.zeros((h, w + 2), dtype=np.int8)
     padded[:, 1:-1] = blocked
     d = np.diff(padded, axis=1)  # (H, W + 1): +1 at a run start, -1 one past its end
+    if max_runs is not None:
+        runs = int(np.count_nonzero(d == 1))
+        if runs > max_runs:
+            raise SceneError("raster", f"too detailed: {runs} runs of blocked cells exceed the limit of {max_runs} "
+                                       "(from the polygon vertex limit); clean or downsample the map")
     rs, cs = np.nonzero(d == 1)
     re, ce = np.nonzero(d == -1)
     # np.nonzero is row-major, so starts and ends pair up run by run
@@ -76,6 +81,7 @@ def occupancy_to_obstacles(
     blocks: str = "both",
     id_prefix: str = "occ",
     kind: str | None = None,
+    limits: SceneLimits | None = None,
 ) -> list[Obstacle]:
     """Turn an occupancy raster into obstacle polygons.
 
@@ -97,6 +103,10 @@ def occupancy_to_obstacles(
         Obstacles are named ``f"{id_prefix}-{k}"``, k = 0, 1, ...
     kind : str or None
         Label put on every obstacle.
+    limits : SceneLimits, optional
+        When given, a raster needing more than ``max_vertices / 4`` boxes (each box has
+        four corners; a noisy map gives one per run of blocked cells) is refused before
+        the union, which is the expensive step.
 
     Returns
     -------
@@ -130,7 +140,13 @@ def occupancy_to_obstacles(
 
     # Cell coordinates, bottom-up: cell row j spans y in [j, j + 1).
     grid = arr[::-1] if row0_is_top else arr
-    boxes = _runs_to_boxes(grid)
+    boxes = _runs_to_boxes(grid, None if limits is None else 4 * limits.max_vertices)
+    if limits is not None and 4 * len(boxes) > limits.max_vertices:
+        raise SceneError(
+            "raster",
+            f"too detailed: {len(boxes)} runs of blocked cells ({4 * len(boxes)} box corners) exceed the limit of "
+            f"{limits.max_vertices} polygon vertices per scene; clean or downsample the map",
+        )
     merged = shapely.union_all(shapely.box(boxes[:, 0], boxes[:, 1], boxes[:, 2], boxes[:, 3]))
     simple = shapely.simplify(merged, 0.5, preserve_topology=True)
     simple = shapely.make_valid(simple)

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from camtrack.scene.model import Scene, SceneError
+from camtrack.scene.model import DEFAULT_LIMITS, Scene, SceneError, SceneLimits
 from camtrack.scene.raster import occupancy_to_obstacles, raster_bounds
 
 __all__ = ["MAX_PIXELS", "classify", "load_ros_map", "parse_ros_yaml", "read_pgm", "ros_map_to_scene"]
@@ -268,7 +268,8 @@ def classify(
 
 
 # ---------------------------------------------------------------------- scenes
-def ros_map_to_scene(yaml_text: str, image_bytes: bytes, *, name: str, where: str | None = None) -> Scene:
+def ros_map_to_scene(yaml_text: str, image_bytes: bytes, *, name: str, where: str | None = None,
+                     limits: SceneLimits | None = None) -> Scene:
     """Import a ROS map_server map from its YAML text and image bytes.
 
     Parameters
@@ -306,8 +307,9 @@ def ros_map_to_scene(yaml_text: str, image_bytes: bytes, *, name: str, where: st
     ox, oy, _ = meta["origin"]
     res = meta["resolution"]
     common = dict(origin=(ox, oy), resolution=res, row0_is_top=True, blocks="both")
-    obstacles = occupancy_to_obstacles(occupied, id_prefix="occ", **common)
-    obstacles += occupancy_to_obstacles(unknown, id_prefix="unknown", kind="unknown", **common)
+    limits = limits or DEFAULT_LIMITS
+    obstacles = occupancy_to_obstacles(occupied, id_prefix="occ", limits=limits, **common)
+    obstacles += occupancy_to_obstacles(unknown, id_prefix="unknown", kind="unknown", limits=limits, **common)
     h, w = grey.shape
     scene = Scene(
         name=name,
@@ -315,7 +317,7 @@ def ros_map_to_scene(yaml_text: str, image_bytes: bytes, *, name: str, where: st
         obstacles=tuple(obstacles),
         description=f"ROS occupancy map {meta['image']}, {w} x {h} px at {res:g} m/px",
     )
-    scene.validate()
+    scene.validate(limits=limits)
     return scene
 
 
