@@ -16,6 +16,16 @@ class Settings(BaseSettings):
     ``database_url`` defaults to ``sqlite:///{data_dir}/camtrack.db``; any SQLAlchemy URL
     (e.g. ``postgresql+psycopg://...``) works unchanged. ``cors_origins`` takes a JSON
     list in the environment (``CAMTRACK_CORS_ORIGINS='["http://localhost:8080"]'``).
+
+    Limits (each ``CAMTRACK_<NAME>``; defaults): ``max_body_bytes`` 5 MiB (413);
+    ``max_scene_vertices`` 200 000 and ``max_scene_obstacles`` 5 000 per scene, counted in
+    the raw document / importer output before any geometry work (422); ``max_grid_cells``
+    1 048 576 for ``params.grid`` (422); ``max_plan_steps`` 20 000 caps ``params.max_steps``
+    (422 when asked for more; the default ``max_steps`` is lowered to it); ``plan_deadline_s``
+    10 s per planning request, checked cooperatively by the search, which then stops (504);
+    ``max_concurrent_plans`` 2 planning workers, beyond which requests get 503 with
+    ``Retry-After: retry_after_s`` at once. The service binds ``host`` 127.0.0.1 by default,
+    CORS is closed (``cors_origins`` empty) and ``api_key`` (unset) guards write endpoints.
     """
 
     model_config = SettingsConfigDict(env_prefix="CAMTRACK_", extra="ignore")
@@ -28,10 +38,15 @@ class Settings(BaseSettings):
     timeout_grace_s: float = Field(2.0, ge=0, description="extra wait past the deadline before giving up on a worker")
     max_concurrent_plans: int = Field(2, ge=1)
     retry_after_s: int = Field(1, ge=0)
-    max_body_bytes: int = Field(5 * 1024 * 1024, ge=1)
+    max_body_bytes: int = Field(5 * 1024 * 1024, ge=1, description="largest request body in bytes (413 beyond)")
+    max_scene_vertices: int = Field(200_000, ge=3, description="most polygon vertices (all rings) in one scene (422)")
+    max_scene_obstacles: int = Field(5_000, ge=0, description="most obstacles in one scene (422)")
+    max_grid_cells: int = Field(1_048_576, ge=4, description="largest params.grid columns x rows (422)")
+    max_plan_steps: int = Field(20_000, ge=2, description="cap on params.max_steps, the time steps of a tour (422)")
     api_key: str | None = None
     cors_origins: list[str] = []
     viewer_port: int = 8080
+    viewer_enabled: bool = Field(True, description="start the viser 3D viewer on viewer_port in the lifespan")
     static_dir: Path = Path(__file__).resolve().parent.parent / "static"
     scene_cache_size: int = Field(64, ge=0)
     log_level: str = "info"

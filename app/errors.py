@@ -23,7 +23,7 @@ from camtrack.replan import ReplanError
 from camtrack.request import RequestError
 from camtrack.scene import SceneError
 
-__all__ = ["FieldError", "PlanTimeout", "ServiceBusy", "install_handlers", "where_to_loc"]
+__all__ = ["FieldError", "PlanTimeout", "ServiceBusy", "document_error_responses", "install_handlers", "where_to_loc"]
 
 _ID_NOTE = re.compile(r"\s*\(id '(?:[^'\\]|\\.)*'\)|\s*\(id \"(?:[^\"\\]|\\.)*\"\)")
 _TOKEN = re.compile(r"\[(\d+)\]|([^.\[\]]+)")
@@ -93,3 +93,43 @@ def install_handlers(app: FastAPI) -> None:
     app.add_exception_handler(FieldError, _field_error)
     app.add_exception_handler(PlanTimeout, _timeout)
     app.add_exception_handler(ServiceBusy, _busy)
+
+
+_MESSAGE_REF = {"$ref": "#/components/schemas/Message"}
+_VALIDATION_REF = {"$ref": "#/components/schemas/HTTPValidationError"}
+
+
+def document_error_responses(schema: dict[str, Any]) -> dict[str, Any]:
+    """Declare in an OpenAPI document the errors every operation can answer.
+
+    422 (validation, FastAPI's shape) wherever there are parameters or a body, 413 where
+    there is a body, 401 where the optional API key applies. The handlers above and the
+    body limit produce these; FastAPI only declares 422 for bodies it parses itself.
+    """
+    comps = schema.setdefault("components", {}).setdefault("schemas", {})
+    comps.setdefault("Message", {"title": "Message", "type": "object", "required": ["detail"],
+                                 "properties": {"detail": {"title": "Detail", "type": "string"}}})
+    if "HTTPValidationError" not in comps:
+        comps["ValidationError"] = {
+            "title": "ValidationError", "type": "object", "required": ["loc", "msg", "type"],
+            "properties": {"loc": {"type": "array", "items": {"anyOf": [{"type": "string"}, {"type": "integer"}]}},
+                           "msg": {"type": "string"}, "type": {"type": "string"}}}
+        comps["HTTPValidationError"] = {"title": "HTTPValidationError", "type": "object", "properties": {
+            "detail": {"type": "array", "items": {"$ref": "#/components/schemas/ValidationError"}}}}
+
+    def add(responses: dict, code: str, description: str, ref: dict) -> None:
+        responses.setdefault(code, {"description": description, "content": {"application/json": {"schema": ref}}})
+
+    for item in schema.get("paths", {}).values():
+        for method, op in item.items():
+            if not isinstance(op, dict) or method not in ("get", "post", "put", "patch", "delete"):
+                continue
+            responses = op.setdefault("responses", {})
+            if op.get("parameters") or op.get("requestBody"):
+                add(responses, "422", "Validation Error", _VALIDATION_REF)
+            if op.get("requestBody"):
+                add(responses, "400", "a body that cannot be parsed at all", _MESSAGE_REF)
+                add(responses, "413", "request body over max_body_bytes", _MESSAGE_REF)
+            if op.get("security"):
+                add(responses, "401", "missing or wrong X-API-Key (when the service has an API key)", _MESSAGE_REF)
+    return schema

@@ -1,17 +1,24 @@
-"""Request body limit: a pure ASGI middleware answering 413 past ``max_body_bytes``.
+"""Request limits: the body size (a pure ASGI middleware answering 413 past
+``max_body_bytes``) and the size of scenes and plans (422 naming the field).
 
-It checks ``Content-Length`` up front and also counts the bytes actually streamed (a
-chunked body has no length, and a client may lie about it).
+The middleware checks ``Content-Length`` up front and also counts the bytes actually
+streamed (a chunked body has no length, and a client may lie about it).
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 from starlette.exceptions import HTTPException
 from starlette.responses import JSONResponse
 
-__all__ = ["BodyLimitMiddleware", "BodyTooLarge"]
+from app.errors import FieldError
+from camtrack.params import Params
+from camtrack.scene import SceneError, SceneLimits
+from camtrack.scene.model import count_points
+
+__all__ = ["BodyLimitMiddleware", "BodyTooLarge", "check_inline_scene", "limit_params", "scene_limits"]
 
 
 class BodyTooLarge(HTTPException):
@@ -66,3 +73,43 @@ class BodyLimitMiddleware:
             if started:
                 raise
             await self._reject()(scope, receive, send)
+
+
+# -- scene and plan size limits (settings max_scene_*, max_grid_cells, max_plan_steps) -----
+def scene_limits(settings: Any) -> SceneLimits:
+    """The library's :class:`SceneLimits` from the service settings."""
+    return SceneLimits(max_vertices=settings.max_scene_vertices, max_obstacles=settings.max_scene_obstacles)
+
+
+def check_inline_scene(raw: Any, settings: Any) -> None:
+    """A plan request's inline ``scene``: count obstacles and vertices in the raw document
+    (before it is parsed); 422 at ``["body", "scene", "obstacles"]`` past a limit."""
+    if not isinstance(raw, dict) or not isinstance(raw.get("scene"), dict):
+        return
+    obstacles = raw["scene"].get("obstacles")
+    if not isinstance(obstacles, list):
+        return
+    try:
+        lim = scene_limits(settings)
+        lim.check(obstacles=len(obstacles))
+        lim.check(vertices=count_points(obstacles, lim.max_vertices))
+    except SceneError as e:
+        raise FieldError(["body", "scene", "obstacles"], e.message) from None
+
+
+def limit_params(params: Params, given: Any, settings: Any) -> Params:
+    """Apply ``max_grid_cells`` and ``max_plan_steps`` to a request's resolved params.
+
+    ``given`` is the request's raw ``params`` object. A grid or ``max_steps`` past its
+    limit is a 422 naming the field; an unstated ``max_steps`` is lowered to the cap.
+    """
+    gx, gy = params.grid
+    if gx * gy > settings.max_grid_cells:
+        raise FieldError(["body", "params", "grid"],
+                         f"grid {gx} x {gy} = {gx * gy} cells exceeds the limit of {settings.max_grid_cells} cells")
+    if params.max_steps > settings.max_plan_steps:
+        if isinstance(given, dict) and "max_steps" in given:
+            raise FieldError(["body", "params", "max_steps"],
+                             f"max_steps {params.max_steps} exceeds the limit of {settings.max_plan_steps} steps")
+        params = replace(params, max_steps=settings.max_plan_steps)
+    return params

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import asyncio
+import threading
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
@@ -14,12 +16,16 @@ from pydantic import BaseModel
 
 from app.catalog import SceneCatalog
 from app.config import Settings
-from app.errors import install_handlers
+from app.errors import document_error_responses, install_handlers
 from app.limits import BodyLimitMiddleware
 from app.planning import PlanningPool
+from app.events import EventBus, chain_exit_signals
 from app.routes import health, plans, scenes
+from app.routes import viewer as viewer_routes
 from app.store import Store
+from app.viewer import Viewer
 from camtrack.bundled import bundled_scenes
+from camtrack.planner import warm_up
 
 __all__ = ["create_app"]
 
@@ -41,7 +47,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        # compile (or load from cache) the planning kernels now, not on the first request
+        threading.Thread(target=warm_up, name="camtrack-warm-up", daemon=True).start()
+        if settings.viewer_enabled:  # the viser 3D viewer, on its own port (app/viewer.py)
+            app.state.viewer = Viewer(settings, store, app.state.catalog, pool, app.state.events)
+            app.state.viewer.start(asyncio.get_running_loop())
+            chain_exit_signals(app.state.events)
         yield
+        app.state.events.close()
+        if app.state.viewer is not None:
+            app.state.viewer.stop()
         pool.shutdown()
         store.close()
 
@@ -50,9 +65,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.store = store
     app.state.pool = pool
     app.state.catalog = SceneCatalog(store, bundled_scenes(), settings.scene_cache_size)
+    app.state.events = EventBus()
+    app.state.viewer = None
 
     install_handlers(app)
-    for router in (health.router, scenes.router, plans.router):
+    for router in (health.router, scenes.router, viewer_routes.router, plans.router):
         app.include_router(router)
     _static(app, settings)
     if settings.cors_origins:
@@ -89,7 +106,7 @@ def _extra_openapi_schemas(app: FastAPI, models: tuple[type[BaseModel], ...]) ->
             for name, sub in js.pop("$defs", {}).items():
                 comps.setdefault(name, sub)
             comps.setdefault(model.__name__, js)
-        app.openapi_schema = schema
+        app.openapi_schema = document_error_responses(schema)
         return schema
 
     app.openapi = openapi  # type: ignore[method-assign]

@@ -1,20 +1,23 @@
 """Persistent storage: SQLAlchemy 2 engine and the ``scenes`` and ``plans`` tables.
 
 SQLite by default (WAL journal, foreign keys on, a busy timeout); any SQLAlchemy URL
-works. Documents are stored as orjson text next to indexed summary columns. Every write
+works, and several instances may share one PostgreSQL database
+(``postgresql+psycopg://...``; tables are created under an advisory lock). Documents are stored as orjson text next to indexed summary columns. Every write
 is one transaction: a crash leaves either the whole row or nothing.
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 import orjson
-from sqlalchemy import (DateTime, Float, Integer, String, Text, create_engine, delete, event, func, select)
+from sqlalchemy import (DateTime, Float, Integer, String, Text, create_engine, delete, event, func, select, text)
 from sqlalchemy.engine import Engine
+from sqlalchemy.exc import IntegrityError, OperationalError, ProgrammingError
 from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
 
 __all__ = ["PlanMeta", "PlanRow", "SceneRow", "Store", "as_utc", "dumps", "utcnow"]
@@ -89,6 +92,28 @@ def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
     cur.close()
 
 
+def _create_tables(engine: Engine, attempts: int = 5) -> None:
+    """``create_all``, safe when several instances start at once on one database.
+
+    On PostgreSQL the DDL runs under a transaction-scoped advisory lock, so two
+    processes cannot both try to create the same table; other backends retry a
+    failed attempt (the other process won the race: the tables now exist).
+    """
+    for attempt in range(attempts):
+        try:
+            if engine.dialect.name == "postgresql":
+                with engine.begin() as conn:
+                    conn.execute(text("SELECT pg_advisory_xact_lock(724215)"))
+                    Base.metadata.create_all(conn)
+            else:
+                Base.metadata.create_all(engine)
+            return
+        except (OperationalError, ProgrammingError, IntegrityError):
+            if attempt == attempts - 1:
+                raise
+            time.sleep(0.2 * (attempt + 1))
+
+
 class Store:
     """The database: create it with :meth:`open`, close it with :meth:`close`."""
 
@@ -107,7 +132,7 @@ class Store:
         engine = create_engine(url, pool_pre_ping=not url.startswith("sqlite"), **kwargs)
         if url.startswith("sqlite"):
             event.listen(engine, "connect", _sqlite_pragmas)
-        Base.metadata.create_all(engine)
+        _create_tables(engine)
         return cls(engine)
 
     def close(self) -> None:

@@ -34,3 +34,60 @@ def make_client(data_dir: Path) -> Iterator[Callable[..., TestClient]]:
 @pytest.fixture
 def client(make_client: Callable[..., TestClient]) -> TestClient:
     return make_client()
+
+
+# -- PostgreSQL (scripts/ensure_postgres.sh; the tests fail, not skip, without it) -------------
+import os  # noqa: E402
+import secrets  # noqa: E402
+import subprocess  # noqa: E402
+
+_ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="session")
+def postgres_url() -> str:
+    """The test server's URL: ``CAMTRACK_TEST_POSTGRES_URL`` (set by ``make test``), else
+    whatever ``scripts/ensure_postgres.sh`` starts. Fails the test when neither works."""
+    url = os.environ.get("CAMTRACK_TEST_POSTGRES_URL")
+    if not url:
+        try:
+            url = subprocess.run(["bash", str(_ROOT / "scripts/ensure_postgres.sh")], check=True, text=True,
+                                 capture_output=True, timeout=300).stdout.strip()
+        except (subprocess.SubprocessError, OSError) as e:
+            pytest.fail(f"PostgreSQL is required (scripts/ensure_postgres.sh failed): {e}")
+    import sqlalchemy
+
+    try:
+        eng = sqlalchemy.create_engine(url)
+        with eng.connect() as c:
+            c.execute(sqlalchemy.text("SELECT 1"))
+        eng.dispose()
+    except Exception as e:  # noqa: BLE001
+        pytest.fail(f"PostgreSQL at {url} is unreachable: {e}")
+    return url
+
+
+@pytest.fixture
+def fresh_postgres_url(postgres_url: str) -> Iterator[str]:
+    """A new, empty database on the test server (dropped afterwards)."""
+    import sqlalchemy
+
+    name = f"camtrack_t_{secrets.token_hex(4)}"
+    admin = sqlalchemy.create_engine(postgres_url, isolation_level="AUTOCOMMIT")
+    with admin.connect() as c:
+        c.execute(sqlalchemy.text(f"CREATE DATABASE {name}"))
+    base, _ = postgres_url.rsplit("/", 1)
+    try:
+        yield f"{base}/{name}"
+    finally:
+        with admin.connect() as c:
+            c.execute(sqlalchemy.text(f"DROP DATABASE IF EXISTS {name} WITH (FORCE)"))
+        admin.dispose()
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def database_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
+    """Each storage test runs on SQLite (a file) and on PostgreSQL (a fresh database)."""
+    if request.param == "sqlite":
+        return f"sqlite:///{tmp_path / 'store' / 'camtrack.db'}"
+    return request.getfixturevalue("fresh_postgres_url")

@@ -15,6 +15,8 @@ from fastapi import APIRouter, Depends, HTTPException, Path, Query, Request, Res
 from app.catalog import SCENE_ID_PATTERN, SceneCatalog
 from app.deps import get_catalog, get_pool, get_store, require_api_key
 from app.errors import FieldError, PlanTimeout
+from app.events import publish_plan_created
+from app.limits import check_inline_scene, limit_params
 from app.planning import PlanningPool, private_scene
 from app.schemas import Message, PlanCreate, PlanPage, PlanPublic, ReplanCreate, ServiceError
 from app.store import PlanRow, Store, as_utc, utcnow
@@ -85,7 +87,9 @@ async def _raw_json(request: Request) -> Any:
 async def create_plan(body: PlanCreate, request: Request, store: Store = Depends(get_store),
                       catalog: SceneCatalog = Depends(get_catalog), pool: PlanningPool = Depends(get_pool)) -> Response:
     raw = await _raw_json(request)
+    check_inline_scene(raw, request.app.state.settings)
     req = PlanRequest.from_dict(raw, scene_lookup=catalog.get)
+    req = dc_replace(req, params=limit_params(req.params, raw.get("params"), request.app.state.settings))
     scene_doc = None if req.scene_id is not None else req.scene.to_dict()
 
     def work(deadline: float) -> tuple[str, bytes]:
@@ -94,7 +98,9 @@ async def create_plan(body: PlanCreate, request: Request, store: Store = Depends
             raise PlanTimeout(_timeout_message(plan))
         return _save(store, plan, scene_id=req.scene_id, scene_doc=scene_doc)
 
-    return _created(await pool.run(work))
+    saved = await pool.run(work)
+    publish_plan_created(request, saved, req.scene_id)
+    return _created(saved)
 
 
 @router.get("", response_model=PlanPage, summary="Plan summaries, newest first")
@@ -201,7 +207,7 @@ async def replan_plan(plan_id: PlanId, body: ReplanCreate, request: Request, sto
     plan = Plan.from_dict(orjson.loads(row.doc))
     scene = _plan_scene(row, plan, catalog)
     weights = _merged_weights(plan, raw.get("weights"))
-    params = _merged_params(plan, raw.get("params"))
+    params = limit_params(_merged_params(plan, raw.get("params")), raw.get("params"), request.app.state.settings)
     waypoints = _waypoints(raw.get("waypoints"))
     from_t = float(body.from_t)
     scene_doc = None if row.scene_doc is None else orjson.loads(row.scene_doc)
@@ -212,4 +218,6 @@ async def replan_plan(plan_id: PlanId, body: ReplanCreate, request: Request, sto
             raise PlanTimeout(_timeout_message(new))
         return _save(store, new, scene_id=row.scene_id, scene_doc=scene_doc, parent_id=row.id, from_t=from_t)
 
-    return _created(await pool.run(work))
+    saved = await pool.run(work)
+    publish_plan_created(request, saved, row.scene_id, parent_id=row.id)
+    return _created(saved)

@@ -10,12 +10,14 @@ import orjson
 from fastapi import APIRouter, Depends, HTTPException, Path, Request, Response
 from starlette.concurrency import run_in_threadpool
 from starlette.datastructures import UploadFile
+from starlette.formparsers import MultiPartException, MultiPartParser
 
 from app.catalog import SCENE_ID_PATTERN, SceneCatalog, bundled_summary, row_summary
 from app.deps import get_catalog, require_api_key
 from app.errors import FieldError
+from app.limits import scene_limits
 from app.schemas import GeoJSONDocument, Message, SceneDocument, SceneList, ScenePublic, SceneUpload
-from camtrack.scene import Scene, SceneError, geojson_to_scene, houseexpo_to_scene, parse_scene_bytes
+from camtrack.scene import Scene, SceneError, SceneLimits, geojson_to_scene, houseexpo_to_scene, parse_scene_bytes
 
 router = APIRouter(prefix="/api/scenes", tags=["scenes"])
 
@@ -48,15 +50,15 @@ def _json_format(doc: Any) -> str:
     return "unknown"
 
 
-def _scene_from_json(doc: Any) -> tuple[Scene, str]:
+def _scene_from_json(doc: Any, limits: SceneLimits) -> tuple[Scene, str]:
     fmt = _json_format(doc)
     if fmt == "camtrack.scene/1":
-        return Scene.from_dict(doc), fmt
+        return Scene.from_dict(doc, limits=limits), fmt
     if fmt == "geojson":
         name = doc.get("name") if isinstance(doc.get("name"), str) else "GeoJSON scene"
-        return geojson_to_scene(doc, name=name), fmt
+        return geojson_to_scene(doc, name=name, limits=limits), fmt
     if fmt == "houseexpo":
-        return houseexpo_to_scene(doc), fmt
+        return houseexpo_to_scene(doc, limits=limits), fmt
     raise FieldError(["body"], "expected a camtrack.scene/1 document ('schema' / 'bounds') or a GeoJSON "
                                "FeatureCollection; upload other formats as multipart/form-data")
 
@@ -75,8 +77,20 @@ def _file_format(filename: str, data: bytes) -> str:
         return "unknown"
 
 
+class InMemoryMultiPartParser(MultiPartParser):
+    """Starlette's multipart parser, but file parts never spill to a temporary file: the
+    body limit (``max_body_bytes``) already bounds what is held, and uploads are parsed
+    in memory only. At most 16 files and 16 fields per upload."""
+
+    spool_max_size = 1 << 62
+
+
 async def _read_upload(request: Request) -> tuple[str, bytes, dict[str, bytes], str | None]:
-    form = await request.form()
+    try:
+        form = await InMemoryMultiPartParser(request.headers, request.stream(), max_files=16, max_fields=16,
+                                             max_part_size=request.app.state.settings.max_body_bytes).parse()
+    except MultiPartException as e:
+        raise FieldError(["body"], f"malformed multipart body: {e.message}", "multipart_invalid") from None
     files: list[tuple[str, str, bytes]] = []
     name = None
     for key, value in form.multi_items():
@@ -118,12 +132,13 @@ def get_scene(scene_id: SceneId, catalog: SceneCatalog = Depends(get_catalog)) -
              responses={413: {"model": Message}, 415: {"model": Message}})
 async def create_scene(request: Request, response: Response, catalog: SceneCatalog = Depends(get_catalog)) -> dict:
     ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    limits = scene_limits(request.app.state.settings)
     if ctype == "multipart/form-data":
         filename, data, extra, name = await _read_upload(request)
 
         def parse() -> tuple[Scene, str]:
             try:
-                sc = parse_scene_bytes(filename, data, extra_files=extra)
+                sc = parse_scene_bytes(filename, data, extra_files=extra, limits=limits)
             except SceneError as e:
                 raise FieldError(["body", "file"], f"{e.where}: {e.message}" if e.where else e.message) from None
             return sc, _file_format(filename, data)
@@ -136,7 +151,7 @@ async def create_scene(request: Request, response: Response, catalog: SceneCatal
         name = None
 
         def parse() -> tuple[Scene, str]:
-            return _scene_from_json(doc)
+            return _scene_from_json(doc, limits)
     else:
         raise HTTPException(415, "send application/json (camtrack.scene/1 or GeoJSON) or multipart/form-data")
 

@@ -1,0 +1,148 @@
+"""A small thread-safe publish / subscribe bus between the API, the 3D viewer and the pages.
+
+Events are plain dicts ``{"type": ..., **data}``. Two kinds of subscriber:
+
+- ``bus.listen(fn)``: ``fn(event)`` is called in the publisher's thread (the viewer uses
+  it; it must be quick and must not raise);
+- ``bus.subscribe(loop)``: an :class:`asyncio.Queue` fed thread-safely on ``loop`` (the
+  server-sent-events stream ``GET /api/events`` uses one per browser).
+
+Event types: ``plan_created`` ``{id, scene_id, status, source, parent_id}`` whenever the
+service stores a plan; ``state`` ``{plan_id, scene_id, t, playing, speed, rev}`` whenever
+the viewer's shown plan or playback changes. ``bus.close()`` ends every stream (shutdown).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import threading
+from collections.abc import Callable
+from typing import Any
+
+from fastapi import Request
+
+__all__ = ["CLIENT_HEADER", "EventBus", "chain_exit_signals", "publish_plan_created"]
+
+log = logging.getLogger(__name__)
+
+#: Header the page sends with its own plan requests (its tab's id), echoed as ``source``.
+CLIENT_HEADER = "x-camtrack-client"
+CLOSED = {"type": "__closed__"}
+_QUEUE_MAX = 256
+
+
+class EventBus:
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._listeners: list[Callable[[dict], None]] = []
+        self._queues: list[tuple[asyncio.AbstractEventLoop, asyncio.Queue]] = []
+        self.closed = False
+
+    # -- subscribers ----------------------------------------------------------------
+    def listen(self, fn: Callable[[dict], None]) -> Callable[[], None]:
+        with self._lock:
+            self._listeners.append(fn)
+
+        def stop() -> None:
+            with self._lock:
+                if fn in self._listeners:
+                    self._listeners.remove(fn)
+
+        return stop
+
+    def subscribe(self, loop: asyncio.AbstractEventLoop | None = None) -> asyncio.Queue:
+        loop = loop or asyncio.get_running_loop()
+        q: asyncio.Queue = asyncio.Queue(maxsize=_QUEUE_MAX)
+        with self._lock:
+            self._queues.append((loop, q))
+            if self.closed:
+                q.put_nowait(CLOSED)
+        return q
+
+    def unsubscribe(self, q: asyncio.Queue) -> None:
+        with self._lock:
+            self._queues = [(lp, qq) for lp, qq in self._queues if qq is not q]
+
+    @property
+    def subscriber_count(self) -> int:
+        with self._lock:
+            return len(self._queues)
+
+    # -- publishing -----------------------------------------------------------------
+    def publish(self, type_: str, **data: Any) -> dict:
+        event = {"type": type_, **data}
+        with self._lock:
+            listeners = list(self._listeners)
+            queues = list(self._queues)
+        for fn in listeners:
+            try:
+                fn(event)
+            except Exception:  # a listener's bug must not break the API call that published
+                log.exception("event listener failed on %s", type_)
+        for loop, q in queues:
+            try:
+                loop.call_soon_threadsafe(_offer, q, event)
+            except RuntimeError:  # loop closed: that stream is gone
+                self.unsubscribe(q)
+        return event
+
+    def close(self) -> None:
+        """End every event stream (they reconnect to a new server, if any)."""
+        with self._lock:
+            self.closed = True
+            queues = list(self._queues)
+        for loop, q in queues:
+            try:
+                loop.call_soon_threadsafe(_offer, q, CLOSED)
+            except RuntimeError:
+                pass
+
+
+def _offer(q: asyncio.Queue, event: dict) -> None:
+    if q.full():  # a stalled browser: drop its oldest event rather than grow without bound
+        try:
+            q.get_nowait()
+        except asyncio.QueueEmpty:
+            pass
+    q.put_nowait(event)
+
+
+def publish_plan_created(request: Request, saved: tuple[str, bytes], scene_id: str | None, *,
+                         parent_id: str | None = None) -> None:
+    """Announce a plan the API has just stored (called by ``app/routes/plans.py``)."""
+    bus: EventBus | None = getattr(request.app.state, "events", None)
+    if bus is None:
+        return
+    source = request.headers.get(CLIENT_HEADER) or "api"
+    bus.publish("plan_created", id=saved[0], scene_id=scene_id, source=source[:64], parent_id=parent_id)
+
+
+def chain_exit_signals(bus: EventBus) -> None:
+    """On SIGINT / SIGTERM, end the event streams first, then run the handler already installed.
+
+    uvicorn waits for open responses before it shuts down, and an event stream never ends
+    by itself; called from the lifespan (after uvicorn has installed its handlers) this
+    lets Ctrl-C stop the server at once. Does nothing off the main thread (TestClient).
+    """
+    import signal
+
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            previous = signal.getsignal(sig)
+        except (ValueError, OSError):
+            continue
+        if not callable(previous) or getattr(previous, "_camtrack_chained", False):
+            continue
+
+        def handler(signum: int, frame: Any, _previous: Callable = previous) -> None:
+            bus.close()
+            _previous(signum, frame)
+
+        handler._camtrack_chained = True  # type: ignore[attr-defined]
+        try:
+            signal.signal(sig, handler)
+        except (ValueError, OSError):
+            pass
