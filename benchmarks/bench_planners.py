@@ -196,6 +196,7 @@ def plot(results: dict, path: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker  # noqa: F401  (NullFormatter)
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for ax, key, xlab in ((axes[0], "tour_length", "tour length (time steps)"),
@@ -206,6 +207,9 @@ def plot(results: dict, path: Path) -> None:
             ax.plot(x, [r[pl]["ms_median"] for r in rows], mk, label=f"{pl} (median planning ms)")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.set_xticks(x)
+        ax.set_xticklabels([str(v) for v in x])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel(xlab)
         ax.set_ylabel("ms")
         ax.grid(True, which="both", alpha=0.3)
