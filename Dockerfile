@@ -7,7 +7,9 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1 \
     CAMTRACK_HOST=0.0.0.0 \
     CAMTRACK_PORT=8000 \
-    CAMTRACK_DATA_DIR=/data
+    CAMTRACK_VIEWER_PORT=8080 \
+    CAMTRACK_DATA_DIR=/data \
+    NUMBA_CACHE_DIR=/app/.numba-cache
 
 RUN groupadd --system --gid 10001 camtrack \
  && useradd --system --uid 10001 --gid camtrack --home-dir /app --shell /usr/sbin/nologin camtrack
@@ -19,12 +21,16 @@ COPY camtrack ./camtrack
 COPY app ./app
 COPY scenes ./scenes
 COPY static ./static
+# Install, then compile the planning kernels once so the image carries numba's cache
+# (the service would otherwise compile them, for seconds, on its first start).
 RUN pip install . \
- && mkdir -p /data && chown camtrack:camtrack /data
+ && python -c "import camtrack; print('kernels ready in %.0f ms' % camtrack.warm_up())" \
+ && mkdir -p /data && chown -R camtrack:camtrack /data /app/.numba-cache
 
 USER camtrack
 VOLUME ["/data"]
-EXPOSE 8000
+# the API and page, and the viser 3D viewer
+EXPOSE 8000 8080
 
 HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
   CMD python -c "import os, urllib.request, sys; sys.exit(0 if urllib.request.urlopen('http://127.0.0.1:%s/api/health' % os.environ.get('CAMTRACK_PORT', '8000'), timeout=4).status == 200 else 1)"
