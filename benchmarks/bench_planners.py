@@ -18,11 +18,11 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import resource
 import statistics
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -154,8 +154,9 @@ def main() -> None:
     rows = []
     for sid in ("paper-fig3", "paper-fig4"):
         sc = bundled_scene(sid)
+        sideways = replace(base, guide_heading_deg=sc.tour.heading_deg)  # the paper's guide walks sideways
         for c, w in CASES.items():
-            rows.append(run_case(f"{sid} ({c})", sc, sc.tour.waypoints, base, w, small, PAPER_S[(sid, c)]))
+            rows.append(run_case(f"{sid} ({c})", sc, sc.tour.waypoints, sideways, w, small, PAPER_S[(sid, c)]))
     results["series"]["paper"] = rows
     print(table("paper setting (Pentium II 233 MHz seconds beside)", rows), flush=True)
 
@@ -169,7 +170,8 @@ def main() -> None:
     rows = []
     sc = bundled_scene("paper-fig4")
     for g in (128, 256, 512, 1024):
-        rows.append(run_case(f"paper-fig4 grid {g}", sc, sc.tour.waypoints, Params(grid=(g, g)), CASES["b"],
+        rows.append(run_case(f"paper-fig4 grid {g}", sc, sc.tour.waypoints,
+                             Params(grid=(g, g), guide_heading_deg=sc.tour.heading_deg), CASES["b"],
                              small if g <= 256 else big))
     results["series"]["grid"] = rows
     print(table("guide workspace grid (paper-fig4, case b)", rows), flush=True)

@@ -3,7 +3,7 @@ import { MapView } from "./map.js";
 
 const $ = (id) => document.getElementById(id);
 const CLIENT_ID = (crypto.randomUUID?.() || String(Math.random()).slice(2)).slice(0, 36);
-const DEBOUNCE_MS = 60;
+const DEBOUNCE_MS = 30;
 const PARAM_DEFAULTS = { l_min: 12, l0: 20, l_max: 60, phi_range_deg: 220, fov_half_angle_deg: 15, v_max: 6.3, must_see_width: 2.0 };
 const WEIGHTS = [
   ["time", "Time", 0, 2000, 10, 1000, "Weight of time-to-go: higher dives faster to the tour's end"],
