@@ -52,7 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from camtrack.geometry import EPS, cone_triangles, discs_clear, discs_inside, triangles_clear
+from camtrack.geometry import EPS, discs_inside
 
 __all__ = ["ClearanceRaster", "SliceLegality", "clearance_raster"]
 
@@ -229,6 +229,9 @@ class SliceLegality:
         cap = max(self._radius + EPS, self._rho) + 3 * hd + 1e-3
         self._motion = scene.motion_geometry if scene.motion_obstacles else None
         self._view = scene.view_geometry if scene.view_obstacles else None
+        from camtrack.validity import ValidityChecker
+
+        self._exact = ValidityChecker(scene, space)  # exact codes for what the raster leaves open
         mr = clearance_raster(scene, "motion", self.cell, cap)
         vr = clearance_raster(scene, "view", self.cell, cap)
         self._mr, self._vr = mr, vr
@@ -307,9 +310,10 @@ class SliceLegality:
             if amb.any():
                 bi, ni = np.nonzero(amb)
                 self.exact_tests += len(bi)
-                clear = discs_clear(cam[bi, ni], self._radius, self._motion, margin=EPS)
-                out[bi[~clear], ni[~clear]] = _COLLISION
-                ok[bi[~clear], ni[~clear]] = False
+                codes = self._exact.fast_many(ks[bi], self._phi_f[ni], self._l_f[ni])
+                hit = codes == _COLLISION
+                out[bi[hit], ni[hit]] = _COLLISION
+                ok[bi[hit], ni[hit]] = False
         # ---- occlusion
         if self._vr is not None and ok.any():
             txy = sp.trajectory.xy[ks]  # (B, 2)
@@ -343,7 +347,8 @@ class SliceLegality:
                 bi, ni = bi[rest], ni[rest]
                 if len(bi):
                     self.exact_tests += len(bi)
-                    tri = cone_triangles(cam[bi, ni], txy[bi], self._width)
-                    clear = triangles_clear(tri, self._view)
-                    out[bi[~clear], ni[~clear]] = _OCCLUSION
+                    # the exact codes (the compiled kernels, shapely within DELTA of a boundary)
+                    codes = self._exact.fast_many(ks[bi], self._phi_f[ni], self._l_f[ni])
+                    occ = codes == _OCCLUSION
+                    out[bi[occ], ni[occ]] = _OCCLUSION
         return out

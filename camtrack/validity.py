@@ -168,6 +168,20 @@ class ValidityChecker:
         self.evaluated += n
         return codes
 
+    def fast_many(self, k: np.ndarray, phi: np.ndarray, l: np.ndarray) -> np.ndarray:
+        """:meth:`fast` for configurations spread over many slices, one call per slice
+        (so each slice's cones are tested against its own nearby view edges)."""
+        k = np.asarray(k, dtype=np.int64)
+        out = np.zeros(len(k), dtype=np.uint8)
+        if len(k) == 0:
+            return out
+        order = np.argsort(k, kind="stable")
+        ks = k[order]
+        cuts = np.flatnonzero(np.diff(ks)) + 1
+        for grp in np.split(order, cuts):
+            out[grp] = self.fast(int(k[grp[0]]), phi[grp], l[grp])
+        return out
+
     def slice_table(self, k: int, *, block: int = 8) -> np.ndarray:
         """All reason codes of slice ``k``, shape (n_phi * n_l,), computed once.
 
