@@ -45,6 +45,7 @@ bench: install
 	$(BIN)/python benchmarks/bench_planners.py
 	$(BIN)/python benchmarks/bench_api.py
 	$(BIN)/python benchmarks/bench_page.py
+	$(BIN)/python benchmarks/bench_storm.py
 	$(BIN)/python benchmarks/load_test.py
 
 scenes: install
