@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 run: install
-	@echo "camtrack: open the page at http://$${CAMTRACK_HOST:-127.0.0.1}:$${CAMTRACK_PORT:-8000}/ (3D viewer on port $${CAMTRACK_VIEWER_PORT:-8080})"
+	@echo "camtrack: open the page at http://localhost:$${CAMTRACK_PORT:-8000}/ (3D viewer on port $${CAMTRACK_VIEWER_PORT:-8080})"
 	$(BIN)/python -m app
 
 plan: install

@@ -19,7 +19,8 @@ def main() -> None:
     print(f"  docs:    {base}/docs", flush=True)
     print(f"  openapi: {base}/openapi.json", flush=True)
     print(f"  health:  {base}/api/health", flush=True)
-    print(f"  viewer:  {base}/", flush=True)
+    page = base.replace("127.0.0.1", "localhost")
+    print(f"  page:    {page}/  (or {base}/; the 3D viewer on port {settings.viewer_port})", flush=True)
     uvicorn.run(app, host=settings.host, port=settings.port, log_level=settings.log_level)
 
 

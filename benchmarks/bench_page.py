@@ -38,7 +38,9 @@ def main(n_changes: int = 10) -> dict:
             with sync_playwright() as p:
                 browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
                 page = browser.new_page(viewport={"width": 1280, "height": 720})
-                page.goto(srv.base + "/")
+                # the page as `make run` recommends it: http://localhost:PORT/ (the viewer is then
+                # named 127.0.0.1, another site, so Chromium draws the 3D view in its own process)
+                page.goto(srv.base.replace("127.0.0.1", "localhost") + "/")
                 page.wait_for_function("window.__camtrack && window.__camtrack.plan", timeout=T)
                 page.select_option("#scene", "paper-fig4")
                 page.wait_for_function("window.__camtrack.sceneId === 'paper-fig4' && window.__camtrack.plan && "

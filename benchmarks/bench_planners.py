@@ -158,14 +158,14 @@ def main() -> None:
         for c, w in CASES.items():
             rows.append(run_case(f"{sid} ({c})", sc, sc.tour.waypoints, sideways, w, small, PAPER_S[(sid, c)]))
     results["series"]["paper"] = rows
-    print(table("paper setting (Pentium II 233 MHz seconds beside)", rows), flush=True)
+    emit(table("paper setting (Pentium II 233 MHz seconds beside)", rows), flush=True)
 
     rows = []
     for n in ((250, 1000, 4000) if args.quick else (250, 500, 1000, 2000, 4000, 8000)):
         sc, wps = loop_scene(n)
         rows.append(run_case(f"tour length ~{n}", sc, wps, Params(max_steps=100000), CASES["b"], small if n <= 1000 else big))
     results["series"]["tour_length"] = rows
-    print(table("tour length (looping tour, 256 x 256, case b)", rows), flush=True)
+    emit(table("tour length (looping tour, 256 x 256, case b)", rows), flush=True)
 
     rows = []
     sc = bundled_scene("paper-fig4")
@@ -174,23 +174,33 @@ def main() -> None:
                              Params(grid=(g, g), guide_heading_deg=sc.tour.heading_deg), CASES["b"],
                              small if g <= 256 else big))
     results["series"]["grid"] = rows
-    print(table("guide workspace grid (paper-fig4, case b)", rows), flush=True)
+    emit(table("guide workspace grid (paper-fig4, case b)", rows), flush=True)
 
     rows = []
     for k in ((10, 100, 1000) if args.quick else (10, 30, 100, 300, 1000)):
         sc, wps = clutter_scene(k)
         rows.append(run_case(f"{k} obstacles", sc, wps, base, CASES["b"], small if k <= 100 else big))
     results["series"]["obstacles"] = rows
-    print(table("obstacle count (128 x 128, case b)", rows), flush=True)
+    emit(table("obstacle count (128 x 128, case b)", rows), flush=True)
 
     log("[bench] peak RSS, 8000-step case, fresh process ...")
     results["peak_rss"] = peak_rss_child(4000 if args.quick else 8000)
-    print(f"\npeak RSS: {results['peak_rss']}")
+    emit(f"\npeak RSS: {results['peak_rss']}")
+    (OUT / "bench_stdout.txt").write_text("\n".join(_EMITTED) + "\n")
     results["total_s"] = time.perf_counter() - t0
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "bench.json").write_text(json.dumps(results, indent=1))
     plot(results, OUT / "scaling.png")
     log(f"[bench] done in {results['total_s']:.0f} s: {OUT / 'bench.json'}, {OUT / 'scaling.png'}")
+
+
+_EMITTED: list[str] = []
+
+
+def emit(text: str, **kw) -> None:
+    """Print a table to stdout and keep it for ``results/bench_stdout.txt``."""
+    print(text, flush=True)
+    _EMITTED.append(text)
 
 
 def plot(results: dict, path: Path) -> None:
