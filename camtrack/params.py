@@ -90,7 +90,8 @@ class Params:
     smoothing : bool
         Run section 3's smoothing pass.
     legality : {"auto", "on_the_fly", "table"}
-        How configuration legality is evaluated (both give identical plans).
+        How BFP evaluates configuration legality (both give identical plans; ``auto`` is
+        ``on_the_fly``, the faster for BFP). The optimal planner always tabulates slices.
     max_steps : int
         Cap on the number of time steps of a tour.
     """
