@@ -17,6 +17,7 @@ segment from the point to the cell's centre flips the centre's answer.
 
 from __future__ import annotations
 
+import heapq
 import math
 from dataclasses import dataclass
 
@@ -347,102 +348,6 @@ def classify(tx, ty, theta, phi, l, in_range, bounds, radius, width,
 
 
 @nb.njit(cache=True)
-def expand(k, i, j, qx, qy, n_t, n_phi, n_l, phi_grid, l_grid, txy, theta, visited, table, use_table,
-           phi0, half, l_min, l_max, bounds, radius, width,
-           m_edges, m_start, m_items, m_inside, m_x0, m_y0, m_cell, m_nx, m_ny,
-           v_edges, v_bbox, v_local, v_start, v_items, v_inside, v_x0, v_y0, v_cell, v_nx, v_ny,
-           limit, w_time, w_dir, w_dist, w_mov, f2s, f3s, f4s, l0,
-           reasons, out_ids, out_f, out_cx, out_cy, amb_ids, amb_disp, amb_f, amb_cx, amb_cy):
-    """One BFP expansion: the 9 neighbours of grid node (k, i, j) at slice k + 1.
-
-    Candidates outside the grid count as ``bounds``; visited ones are skipped; the rest
-    are classified (from ``table`` when ``use_table``, else by the kernels), speed-checked
-    against the parent's world position (qx, qy) and costed with eq. (1). Non-speed
-    rejections and legal candidates are marked visited; ``reasons[k + 1]`` is updated.
-
-    Returns
-    -------
-    (n_legal, n_ambiguous, best, n_generated)
-        Legal candidates are written to ``out_*[:n_legal]`` (``best`` indexes the cheapest
-        or is -1), ambiguous ones (left for shapely) to ``amb_*[:n_ambiguous]``;
-        ``n_generated`` counts the fresh in-grid candidates.
-    """
-    kn = k + 1
-    ss = n_phi * n_l
-    base = kn * ss
-    tx, ty, th = txy[kn, 0], txy[kn, 1], theta[kn]
-    n_legal = 0
-    n_amb = 0
-    n_gen = 0
-    best = -1
-    best_f = np.inf
-    tri_x = np.empty(3)
-    tri_y = np.empty(3)
-    # the view edges that any of these 9 cones can meet
-    reach = l_max + width + radius + 1.0
-    n_local = 0
-    local = np.empty(len(v_local), np.int64)
-    for q in range(len(v_local)):
-        e = v_local[q]
-        if v_bbox[e, 0] <= tx + reach and v_bbox[e, 2] >= tx - reach and v_bbox[e, 1] <= ty + reach \
-                and v_bbox[e, 3] >= ty - reach:
-            local[n_local] = e
-            n_local += 1
-    n1 = n_t - 1
-    for di in range(-1, 2):
-        ci = i + di
-        for dj in range(-1, 2):
-            cj = j + dj
-            if ci < 0 or ci >= n_phi or cj < 0 or cj >= n_l:
-                reasons[kn, _BOUNDS] += 1
-                continue
-            node = base + ci * n_l + cj
-            if visited[node]:
-                continue
-            n_gen += 1
-            phi = phi_grid[ci]
-            l = l_grid[cj]
-            b = th + math.pi + phi
-            cx = tx + l * math.cos(b)
-            cy = ty + l * math.sin(b)
-            if use_table:
-                code = table[ci * n_l + cj]
-            else:
-                inr = (abs(phi - phi0) <= half + 1e-12) and (l >= l_min - 1e-12) and (l <= l_max + 1e-12)
-                code = _classify_one(cx, cy, tx, ty, inr, bounds, radius, width,
-                                     m_edges, m_start, m_items, m_inside, m_x0, m_y0, m_cell, m_nx, m_ny,
-                                     v_edges, v_bbox, local, n_local, v_start, v_items, v_inside, v_x0, v_y0,
-                                     v_cell, v_nx, v_ny, tri_x, tri_y)
-            disp = math.sqrt((cx - qx) ** 2 + (cy - qy) ** 2)
-            f = w_time * ((n1 - kn) / n1) + (w_dir * (abs(phi - phi0) * f2s) + w_dist * (abs(l - l0) * f3s)
-                                             + w_mov * (disp * f4s))
-            if code == AMBIGUOUS:
-                amb_ids[n_amb] = node
-                amb_disp[n_amb] = disp
-                amb_f[n_amb] = f
-                amb_cx[n_amb] = cx
-                amb_cy[n_amb] = cy
-                n_amb += 1
-                continue
-            if code == _LEGAL and disp > limit:
-                reasons[kn, 4] += 1  # speed: not marked visited, another parent may reach it
-                continue
-            visited[node] = True
-            reasons[kn, code] += 1
-            if code != _LEGAL:
-                continue
-            out_ids[n_legal] = node
-            out_f[n_legal] = f
-            out_cx[n_legal] = cx
-            out_cy[n_legal] = cy
-            if f < best_f:
-                best_f = f
-                best = n_legal
-            n_legal += 1
-    return n_legal, n_amb, best, n_gen
-
-
-@nb.njit(cache=True)
 def segment_try(a, b, phi, l, camx, camy, txy, theta, phi0, half, l_min, l_max, bounds, radius, width,
                 m_edges, m_start, m_items, m_inside, m_x0, m_y0, m_cell, m_nx, m_ny,
                 v_edges, v_bbox, v_all, v_start, v_items, v_inside, v_x0, v_y0, v_cell, v_nx, v_ny,
@@ -623,3 +528,186 @@ def clear_grid(xs, ys, clearance, near, edges, start, items, inside, x0, y0, cel
         for c in range(len(xs)):
             out[r, c] = _clear_one(xs[c], ys[r], clearance, near, edges, start, items, inside, x0, y0, cell, nx, ny)
     return out
+
+
+@nb.njit(cache=True)
+def queue_key(two_level, k, f):
+    """OPEN's ordering key of a configuration at slice ``k`` with cost ``f``: ``(-k, f)``
+    for section 4's two-level list (deepest bucket first, cheapest within it), ``(f, 0)``
+    for the single heap on eq. (1). A counter after the key breaks ties."""
+    if two_level:
+        return (float(-k), float(f))
+    return (float(f), 0.0)
+
+
+#: Status codes of :func:`bfp_kernel`.
+BFP_GOAL, BFP_EMPTY, BFP_PAUSED, BFP_NEEDS = 0, 1, 2, 3
+
+
+@nb.njit(cache=True)
+def bfp_kernel(heap, two_level, budget, n_t, n_phi, n_l, phi_grid, l_grid, txy, theta,
+               visited, parent, forced, tables, use_table, cam0x, cam0y, i_s, j_s, sx, sy,
+               phi0, half, l_min, l_max, bounds, radius, width,
+               m_edges, m_start, m_items, m_inside, m_x0, m_y0, m_cell, m_nx, m_ny,
+               v_edges, v_bbox, v_all, v_start, v_items, v_inside, v_x0, v_y0, v_cell, v_nx, v_ny,
+               limit, w_time, w_dir, w_dist, w_mov, f2s, f3s, f4s, l0,
+               reasons, counters, deepest, need):
+    """BFP's main loop (figure 2) over a persistent OPEN heap, for up to ``budget`` expansions.
+
+    Heap entries are ``(key1, key2, counter, node)``: ``(-k, f)`` for section 4's two-level
+    list (the deepest bucket first, the cheapest within it) or ``(f, 0)`` for the single
+    heap; the counter breaks ties in insertion order. Node -1 is a given (possibly
+    off-grid) start at grid index (i_s, j_s) and world position (sx, sy); slice-0 grid
+    nodes take their positions from ``cam0x / cam0y``. ``parent`` holds each generated
+    node's parent (-1 the given start, -2 none). ``forced[node]`` (255 = unset) holds codes
+    decided outside for configurations the kernels found ambiguous.
+
+    ``counters`` = [counter, expanded, generated]; ``deepest`` = [k, node, cost] of the
+    cheapest legal configuration of the deepest slice reached.
+
+    Returns
+    -------
+    (status, goal)
+        BFP_GOAL with the goal node; BFP_EMPTY when OPEN ran out; BFP_PAUSED after
+        ``budget`` expansions; BFP_NEEDS when candidates of the next expansion need exact
+        codes: their nodes are in ``need[1:need[0] + 1]`` and the popped entry is back in
+        OPEN unchanged.
+    """
+    ss = n_phi * n_l
+    n1 = n_t - 1
+    tri_x = np.empty(3)
+    tri_y = np.empty(3)
+    local = np.empty(len(v_all), np.int64)
+    c_node = np.empty(9, np.int64)
+    c_ci = np.empty(9, np.int64)
+    c_cj = np.empty(9, np.int64)
+    c_code = np.empty(9, np.int64)
+    c_cx = np.empty(9)
+    c_cy = np.empty(9)
+    c_f = np.empty(9)
+    c_disp = np.empty(9)
+    done = 0
+    while len(heap) > 0:
+        if done >= budget:
+            return BFP_PAUSED, -1
+        entry = heapq.heappop(heap)
+        q = entry[3]
+        if q == -1:
+            k, i, j, qx, qy = 0, i_s, j_s, sx, sy
+        else:
+            k = q // ss
+            rem = q - k * ss
+            i, j = rem // n_l, rem % n_l
+            if k == 0:
+                qx, qy = cam0x[rem], cam0y[rem]
+            else:
+                b = theta[k] + math.pi + phi_grid[i]
+                qx = txy[k, 0] + l_grid[j] * math.cos(b)
+                qy = txy[k, 1] + l_grid[j] * math.sin(b)
+        kn = k + 1
+        tx, ty, th = txy[kn, 0], txy[kn, 1], theta[kn]
+        # the fresh in-grid candidates and their world positions
+        nc = 0
+        n_oob = 0
+        bx0, by0, bx1, by1 = tx, ty, tx, ty
+        for di in range(-1, 2):
+            ci = i + di
+            for dj in range(-1, 2):
+                cj = j + dj
+                if ci < 0 or ci >= n_phi or cj < 0 or cj >= n_l:
+                    n_oob += 1
+                    continue
+                node = kn * ss + ci * n_l + cj
+                if visited[node]:
+                    continue
+                b = th + math.pi + phi_grid[ci]
+                cx = tx + l_grid[cj] * math.cos(b)
+                cy = ty + l_grid[cj] * math.sin(b)
+                c_node[nc] = node
+                c_ci[nc] = ci
+                c_cj[nc] = cj
+                c_cx[nc] = cx
+                c_cy[nc] = cy
+                bx0, bx1 = min(bx0, cx), max(bx1, cx)
+                by0, by1 = min(by0, cy), max(by1, cy)
+                nc += 1
+        # the view edges any of their cones can meet (the cones lie in this box)
+        n_local = 0
+        if not use_table and nc:
+            pad = width + 4 * DELTA
+            for e_i in range(len(v_all)):
+                e = v_all[e_i]
+                if v_bbox[e, 0] <= bx1 + pad and v_bbox[e, 2] >= bx0 - pad and v_bbox[e, 1] <= by1 + pad \
+                        and v_bbox[e, 3] >= by0 - pad:
+                    local[n_local] = e
+                    n_local += 1
+        # classify them; stop if one needs an exact code
+        n_need = 0
+        for a in range(nc):
+            node, ci, cj, cx, cy = c_node[a], c_ci[a], c_cj[a], c_cx[a], c_cy[a]
+            phi = phi_grid[ci]
+            l = l_grid[cj]
+            if forced[node] != 255:
+                code = forced[node]
+            elif use_table:
+                code = tables[kn, ci * n_l + cj]
+            else:
+                inr = (abs(phi - phi0) <= half + 1e-12) and (l >= l_min - 1e-12) and (l <= l_max + 1e-12)
+                code = _classify_one(cx, cy, tx, ty, inr, bounds, radius, width,
+                                     m_edges, m_start, m_items, m_inside, m_x0, m_y0, m_cell, m_nx, m_ny,
+                                     v_edges, v_bbox, local, n_local, v_start, v_items, v_inside, v_x0, v_y0,
+                                     v_cell, v_nx, v_ny, tri_x, tri_y)
+            if code == AMBIGUOUS:
+                n_need += 1
+                need[n_need] = node
+            disp = math.sqrt((cx - qx) ** 2 + (cy - qy) ** 2)
+            c_code[a] = code
+            c_disp[a] = disp
+            c_f[a] = w_time * ((n1 - kn) / n1) + (w_dir * (abs(phi - phi0) * f2s) + w_dist * (abs(l - l0) * f3s)
+                                                  + w_mov * (disp * f4s))
+        if n_need:
+            need[0] = n_need
+            heapq.heappush(heap, entry)
+            return BFP_NEEDS, -1
+        done += 1
+        counters[1] += 1
+        reasons[kn, 1] += n_oob
+        counters[2] += nc
+        best = -1
+        best_f = np.inf
+        n_legal = 0
+        for a in range(nc):
+            code = c_code[a]
+            node = c_node[a]
+            if code == 0 and c_disp[a] > limit:
+                reasons[kn, 4] += 1  # speed: not marked visited, another parent may reach it
+                continue
+            visited[node] = True
+            reasons[kn, code] += 1
+            if code != 0:
+                continue
+            parent[node] = q
+            counters[0] += 1
+            key1, key2 = queue_key(two_level, kn, c_f[a])
+            heapq.heappush(heap, (key1, key2, counters[0], node))
+            n_legal += 1
+            if c_f[a] < best_f:
+                best_f = c_f[a]
+                best = node
+        if n_legal == 0:
+            continue
+        if kn > deepest[0] or (kn == deepest[0] and best_f < deepest[2]):
+            deepest[0] = kn
+            deepest[1] = best
+            deepest[2] = best_f
+        if kn == n_t - 1:
+            return BFP_GOAL, best
+    return BFP_EMPTY, -1
+
+
+@nb.njit(cache=True)
+def heap_fill(heap, two_level, k, costs, nodes):
+    """Push configurations of slice ``k`` (costs, nodes) into an OPEN heap, in order."""
+    for a in range(len(nodes)):
+        key1, key2 = queue_key(two_level, k, costs[a])
+        heapq.heappush(heap, (key1, key2, a, nodes[a]))

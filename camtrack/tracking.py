@@ -19,6 +19,10 @@ order: the search dives toward the last slice and backs up only when stuck, whic
 makes it fast. ``queue="single"`` orders one heap on the full eq. (1) cost instead, so the
 time weight trades depth against the viewing terms: slower, but the viewing weights win
 more often. Heap entries carry a tie-breaking counter so equal costs pop in insertion order.
+
+The loop itself runs compiled (:func:`camtrack.kernels.bfp_kernel`) over a persistent OPEN
+heap; it hands back to Python to decide configurations at a decision boundary exactly
+(shapely), and every few thousand expansions for the deadline and progress.
 """
 
 from __future__ import annotations
@@ -90,36 +94,13 @@ class SearchResult:
 
 class TwoLevelQueue:
     """Section 4's OPEN list: one binary heap per time index; FIRST takes the cheapest
-    entry of the deepest non-empty bucket. Ties pop in insertion order (a counter)."""
+    entry of the deepest non-empty bucket. Ties pop in insertion order (a counter).
 
-    def __init__(self, n_slices: int) -> None:
-        self._buckets: list[list] = [[] for _ in range(n_slices)]
-        self._top = -1
-        self._counter = itertools.count()
-        self._size = 0
+    It is kept as one heap on :func:`camtrack.kernels.queue_key` ``(-k, f)`` plus the
+    counter, the same keys the compiled search orders its OPEN heap by.
+    """
 
-    def __len__(self) -> int:
-        return self._size
-
-    def push(self, k: int, f: float, node: int) -> None:
-        heapq.heappush(self._buckets[k], (f, next(self._counter), node))
-        if k > self._top:
-            self._top = k
-        self._size += 1
-
-    def pop(self) -> tuple[int, float, int]:
-        """Remove and return ``(k, f, node)``; raises IndexError when empty."""
-        while self._top >= 0 and not self._buckets[self._top]:
-            self._top -= 1
-        if self._top < 0:
-            raise IndexError("pop from an empty queue")
-        f, _, node = heapq.heappop(self._buckets[self._top])
-        self._size -= 1
-        return self._top, f, node
-
-
-class SingleQueue:
-    """One binary heap on the full eq. (1) cost; ties pop in insertion order."""
+    two_level = True
 
     def __init__(self, n_slices: int = 0) -> None:
         self._heap: list = []
@@ -129,83 +110,22 @@ class SingleQueue:
         return len(self._heap)
 
     def push(self, k: int, f: float, node: int) -> None:
-        heapq.heappush(self._heap, (f, next(self._counter), k, node))
+        from camtrack.kernels import queue_key
+
+        heapq.heappush(self._heap, (*queue_key(self.two_level, k, f), next(self._counter), node, k))
 
     def pop(self) -> tuple[int, float, int]:
-        f, _, k, node = heapq.heappop(self._heap)
-        return k, f, node
+        """Remove and return ``(k, f, node)``; raises IndexError when empty."""
+        if not self._heap:
+            raise IndexError("pop from an empty queue")
+        key1, key2, _, node, k = heapq.heappop(self._heap)
+        return k, (key2 if self.two_level else key1), node
 
 
-class _Expander:
-    """Generates the 9 neighbours of a configuration: candidates, legality, speed, cost.
+class SingleQueue(TwoLevelQueue):
+    """One binary heap on the full eq. (1) cost ``(f, 0)``; ties pop in insertion order."""
 
-    The work runs in one compiled call (:func:`camtrack.kernels.expand`); candidates the
-    kernels cannot decide within ``DELTA`` of a boundary are decided here by the shapely
-    path, so legality is exactly :meth:`ValidityChecker.compute`'s in both modes.
-    """
-
-    def __init__(self, space, checker, motion, cost, visited, reasons) -> None:
-        from camtrack.kernels import expand
-
-        self._expand = expand
-        self.space, self.checker, self.reasons, self.visited = space, checker, reasons, visited
-        p = space.params
-        m, v, bounds = checker._kernel_args()
-        self._geo = (p.phi0, p.phi_half_range, p.l_min, p.l_max, bounds, p.camera_radius + _EPS, p.must_see_width,
-                     m.edges, m.start, m.items, m.inside, m.origin[0], m.origin[1], m.cell, m.shape[0], m.shape[1],
-                     v.edges, v.bbox, np.arange(len(v.edges), dtype=np.int64), v.start, v.items, v.inside,
-                     v.origin[0], v.origin[1], v.cell, v.shape[0], v.shape[1])
-        w = cost.weights
-        self._cost = (motion.limit, w.time, w.direction, w.distance, w.movement, cost._f2_scale, cost._f3_scale,
-                      cost._f4_scale, p.l0)
-        self.limit = motion.limit
-        self.cost = cost
-        self._ids = np.empty(9, np.int64)
-        self._f = np.empty(9)
-        self._cx = np.empty(9)
-        self._cy = np.empty(9)
-        self._amb = (np.empty(9, np.int64), np.empty(9), np.empty(9), np.empty(9), np.empty(9))
-        self._empty = np.zeros(1, np.uint8)
-        self._legal_lists: tuple = ((), (), (), ())
-
-    def expand(self, k: int, i: int, j: int, qx: float, qy: float) -> tuple[int, int, int]:
-        sp = self.space
-        table = self.checker.slice_table(k + 1) if self.checker.mode == "table" else self._empty
-        nl, na, best, n_gen = self._expand(k, i, j, qx, qy, sp.n_t, sp.n_phi, sp.n_l, sp.phi, sp.l, sp.trajectory.xy,
-                                    sp.trajectory.theta, self.visited, table, self.checker.mode == "table",
-                                    *self._geo, *self._cost, self.reasons, self._ids, self._f, self._cx, self._cy,
-                                    *self._amb)
-        self.checker.evaluated += nl + na
-        ids, fs, cxs, cys = (self._ids[:nl].tolist(), self._f[:nl].tolist(), self._cx[:nl].tolist(),
-                             self._cy[:nl].tolist())
-        if na:
-            nl, best = self._resolve(k + 1, na, ids, fs, cxs, cys, best)
-        self._legal_lists = (ids, fs, cxs, cys)
-        return nl, n_gen, best
-
-    def legal(self, nl: int) -> tuple[list, list, list, list]:
-        return self._legal_lists
-
-    def _resolve(self, kn, na, ids, fs, cxs, cys, best):
-        a_ids, a_disp, a_f, a_cx, a_cy = (arr[:na].copy() for arr in self._amb)
-        sp = self.space
-        _, i, j = sp.unravel(a_ids)
-        codes = self.checker.compute(kn, sp.phi[i], sp.l[j])
-        for a in range(na):
-            code = int(codes[a])
-            if code == Reason.LEGAL and a_disp[a] > self.limit:
-                self.reasons[kn, Reason.SPEED] += 1
-                continue
-            self.visited[a_ids[a]] = True
-            self.reasons[kn, code] += 1
-            if code == Reason.LEGAL:
-                ids.append(int(a_ids[a]))
-                fs.append(float(a_f[a]))
-                cxs.append(float(a_cx[a]))
-                cys.append(float(a_cy[a]))
-        if ids:
-            best = min(range(len(ids)), key=fs.__getitem__)
-        return len(ids), best
+    two_level = False
 
 
 def reason_counts(codes: np.ndarray) -> dict[str, int]:
@@ -269,10 +189,17 @@ def best_first_search(
     reasons = np.zeros((n_t, 5), dtype=np.int64)
 
     # ---- the start: a given configuration, or every legal one of the first slice
-    visited = np.zeros(n_t * ss, dtype=bool)
-    # node -> (parent, camera x, camera y); nodes are flat grid ids, a given start is _START
-    info: dict[int, tuple[int, float, float]] = {}
-    open_list = TwoLevelQueue(n_t) if queue == "two_level" else SingleQueue(n_t)
+    from numba import types
+    from numba.typed import List
+
+    from camtrack import kernels as K
+
+    heap = List.empty_list(types.Tuple((types.float64, types.float64, types.int64, types.int64)))
+    two_level = queue == "two_level"
+    visited = np.zeros(n_t * ss, dtype=np.bool_)
+    parent = np.full(n_t * ss, _ROOT, dtype=np.int32)
+    cam0x = np.zeros(ss)
+    cam0y = np.zeros(ss)
     if start is not None:
         phi_s, l_s = float(start[0]), float(start[1])
         code = checker.compute(0, np.array([phi_s]), np.array([l_s]))
@@ -280,9 +207,9 @@ def best_first_search(
             return _infeasible(space, 0, reason_counts(code), [], [], 0, 1)
         i_s, j_s = space.nearest_index(phi_s, l_s)
         sxy = space.camera_xy(0, np.array([phi_s]), np.array([l_s]))[0]
-        info[_START] = (_ROOT, float(sxy[0]), float(sxy[1]))
-        open_list.push(0, 0.0, _START)
-        deepest_node = _START
+        sx, sy = float(sxy[0]), float(sxy[1])
+        heap.append((0.0, 0.0, 0, _START))  # queue_key(., 0, 0.0) for either queue
+        first_node = _START
         generated = 1
     else:
         # Section 3 starts from one configuration q_i; without one we take the cheapest
@@ -290,71 +217,82 @@ def best_first_search(
         # search stays complete over the grid if that start leads nowhere.
         phi_s = l_s = float("nan")
         i_s = j_s = 0
+        sx = sy = 0.0
         phi0, l0 = space.slice_configs()
-        codes = checker.compute(0, phi0, l0)
+        codes = checker.fast(0, phi0, l0)  # the exact codes (shapely within DELTA of a boundary)
         legal = np.nonzero(codes == Reason.LEGAL)[0]
         if len(legal) == 0:
             return _infeasible(space, 0, reason_counts(codes), [], [], 0, len(codes))
         visited[:ss] = True
         c0 = cost.node_cost(0, phi0[legal], l0[legal], 0.0)
         xy0 = space.camera_xy(0, phi0[legal], l0[legal])
-        for a, node in enumerate(legal.tolist()):
-            info[node] = (_ROOT, float(xy0[a, 0]), float(xy0[a, 1]))
-            open_list.push(0, float(c0[a]), node)
-        deepest_node = int(legal[int(np.argmin(c0))])
+        cam0x[legal], cam0y[legal] = xy0[:, 0], xy0[:, 1]
+        K.heap_fill(heap, two_level, 0, c0, legal.astype(np.int64))
+        first_node = int(legal[int(np.argmin(c0))])
         generated = len(codes)
     if n_t == 1:
-        phi, l = _trace(space, info, deepest_node, phi_s, l_s)
+        phi, l = _trace(space, parent, first_node, phi_s, l_s)
         return SearchResult("ok", phi, l, 0, generated)
-    deepest, deepest_cost = 0, float("inf")
-    expanded = 0
-    goal: int | None = None
 
-    push = open_list.push
-    ex = _Expander(space, checker, motion, cost, visited, reasons)
-    while open_list:
-        k, _, q = open_list.pop()  # FIRST
-        expanded += 1
-        if (expanded & 255) == 0:
-            if deadline is not None and time.monotonic() > deadline:
-                return _partial(space, "timeout", info, deepest_node, deepest, reasons, expanded, generated, phi_s, l_s)
-            if progress is not None:
-                progress((deepest + 1) / n_t)
-        if q == _START:
-            i, j = i_s, j_s
-        else:
-            i, j = divmod(q - k * ss, n_l)
-        _, qx, qy = info[q]
-        kn = k + 1
-        nl, n_gen, best = ex.expand(k, i, j, qx, qy)
-        generated += n_gen
-        if nl == 0:
-            continue
-        ids, fs, cxs, cys = ex.legal(nl)
-        for node, fa, cx, cy in zip(ids, fs, cxs, cys):
-            info[node] = (q, cx, cy)
-            push(kn, fa, node)
-        fmin = fs[best]
-        if kn > deepest or (kn == deepest and fmin < deepest_cost):
-            deepest, deepest_cost = kn, fmin
-            deepest_node = ids[best]
-        if kn == n_t - 1:
-            goal = ids[best]
+    p = space.params
+    m, v, bounds = checker._kernel_args()
+    use_table = checker.mode == "table"
+    tables = checker.slice_tables(0, n_t) if use_table else np.zeros((1, 1), dtype=np.uint8)
+    w = cost.weights
+    forced = np.full(n_t * ss, 255, dtype=np.uint8)
+    counters = np.array([len(heap), 0, generated], dtype=np.int64)
+    deepest = np.array([0.0, float(first_node), float("inf")])  # [k, node, cost] of the deepest reached
+    need = np.zeros(10, dtype=np.int64)
+    args = (n_t, n_phi, n_l, space.phi, space.l, space.trajectory.xy, space.trajectory.theta,
+            visited, parent, forced, tables, use_table, cam0x, cam0y, i_s, j_s, sx, sy,
+            p.phi0, p.phi_half_range, p.l_min, p.l_max, bounds, p.camera_radius + _EPS, p.must_see_width,
+            m.edges, m.start, m.items, m.inside, m.origin[0], m.origin[1], m.cell, m.shape[0], m.shape[1],
+            v.edges, v.bbox, np.arange(len(v.edges), dtype=np.int64), v.start, v.items, v.inside,
+            v.origin[0], v.origin[1], v.cell, v.shape[0], v.shape[1],
+            motion.limit, w.time, w.direction, w.distance, w.movement, cost._f2_scale, cost._f3_scale,
+            cost._f4_scale, p.l0, reasons, counters, deepest, need)
+    while True:
+        if deadline is not None and time.monotonic() > deadline:
+            status = -1
             break
-    if goal is None:
-        return _partial(space, "infeasible", info, deepest_node, deepest, reasons, expanded, generated, phi_s, l_s)
-    phi, l = _trace(space, info, goal, phi_s, l_s)
+        status, goal = K.bfp_kernel(heap, two_level, _CHUNK, *args)
+        if status == K.BFP_NEEDS:  # configurations at a decision boundary: decide them exactly
+            nodes = need[1 : need[0] + 1].copy()
+            kk, ii, jj = space.unravel(nodes)
+            forced[nodes] = checker.compute(kk, space.phi[ii], space.l[jj])
+            checker.ambiguous += len(nodes)
+            continue
+        if status == K.BFP_PAUSED:  # the deadline is checked at the top of the loop
+            if progress is not None:
+                progress((int(deepest[0]) + 1) / n_t)
+            continue
+        break
+    expanded, generated = int(counters[1]), int(counters[2])
+    checker.evaluated += generated
+    deepest_k, deepest_node = int(deepest[0]), int(deepest[1])
+    if status == -1:
+        return _partial(space, "timeout", parent, deepest_node, deepest_k, reasons, expanded, generated, phi_s, l_s)
+    if status == K.BFP_EMPTY:
+        return _partial(space, "infeasible", parent, deepest_node, deepest_k, reasons, expanded, generated,
+                        phi_s, l_s)
+    phi, l = _trace(space, parent, int(goal), phi_s, l_s)
     if progress is not None:
         progress(1.0)
     return SearchResult("ok", phi, l, expanded, generated)
 
 
-def _trace(space: TrackingSpace, info: dict, node: int, phi_s: float, l_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """Follow parents back to the root; returns (phi, l) arrays from the start on."""
+#: Expansions per call into the compiled search, between deadline and progress checks.
+_CHUNK = 4096
+
+
+def _trace(space: TrackingSpace, parent: np.ndarray, node: int, phi_s: float, l_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Follow parents back to the first configuration; returns (phi, l) from the start on."""
     chain = []
     while node != _ROOT:
         chain.append(node)
-        node = info[node][0]
+        if node == _START:
+            break
+        node = int(parent[node])
     chain.reverse()
     head_phi: list[float] = []
     head_l: list[float] = []
@@ -372,8 +310,8 @@ def _infeasible(space, k, rc, phi, l, expanded, generated) -> SearchResult:
     return SearchResult("infeasible", np.asarray(phi, float), np.asarray(l, float), expanded, generated, fail)
 
 
-def _partial(space, status, info, node, deepest, reasons, expanded, generated, phi_s, l_s) -> SearchResult:
-    phi, l = _trace(space, info, node, phi_s, l_s)
+def _partial(space, status, parent, node, deepest, reasons, expanded, generated, phi_s, l_s) -> SearchResult:
+    phi, l = _trace(space, parent, node, phi_s, l_s)
     k = min(deepest + 1, space.n_t - 1)
     rc = {name: int(reasons[k, Reason[name.upper()]]) for name in REASONS}
     t = float(space.trajectory.t[k])
