@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import asyncio
-import threading
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
@@ -47,8 +46,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        # compile (or load from cache) the planning kernels now, not on the first request
-        threading.Thread(target=warm_up, name="camtrack-warm-up", daemon=True).start()
+        # compile (or load from numba's cache: ~0.3 s) the planning kernels before serving,
+        # so no request waits on a compilation
+        await asyncio.to_thread(warm_up)
         if settings.viewer_enabled:  # the viser 3D viewer, on its own port (app/viewer.py)
             app.state.viewer = Viewer(settings, store, app.state.catalog, pool, app.state.events)
             app.state.viewer.start(asyncio.get_running_loop())

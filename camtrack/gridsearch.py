@@ -178,7 +178,7 @@ def astar_grid(
 _EXPANSIONS_PER_S = 50e6
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _astar_kernel(free, w2, s, t, tr, tc, budget):
     """A* over the padded flat grid ``free`` (uint8); returns (status, expanded, parent).
 

@@ -114,7 +114,7 @@ class EdgeGrid:
                           & (b[:, 1] <= y + radius) & (b[:, 3] >= y - radius))[0].astype(np.int64)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _bucket(ix0, iy0, ix1, iy1, nx, ny):
     counts = np.zeros(nx * ny + 1, np.int64)
     for e in range(len(ix0)):
@@ -311,7 +311,7 @@ def _classify_one(cx, cy, tx, ty, in_range, bounds, radius, width,
     return _LEGAL
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def classify(tx, ty, theta, phi, l, in_range, bounds, radius, width,
              m_edges, m_start, m_items, m_inside, m_x0, m_y0, m_cell, m_nx, m_ny,
              v_edges, v_bbox, v_local, v_start, v_items, v_inside, v_x0, v_y0, v_cell, v_nx, v_ny):
@@ -347,7 +347,7 @@ def classify(tx, ty, theta, phi, l, in_range, bounds, radius, width,
     return out
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def segment_try(a, b, phi, l, camx, camy, txy, theta, phi0, half, l_min, l_max, bounds, radius, width,
                 m_edges, m_start, m_items, m_inside, m_x0, m_y0, m_cell, m_nx, m_ny,
                 v_edges, v_bbox, v_all, v_start, v_items, v_inside, v_x0, v_y0, v_cell, v_nx, v_ny,
@@ -408,7 +408,7 @@ def segment_try(a, b, phi, l, camx, camy, txy, theta, phi0, half, l_min, l_max, 
     return 1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def dp_slice(k, c_prev, legal_codes, n_phi, n_l, phi_grid, l_grid, txy, theta, from_start, sx, sy, limit,
              w_dir, w_dist, w_mov, f2s, f3s, f4s, phi0, l0, c_new, back_row):
     """One forward step of the optimal planner's dynamic programme, into slice ``k``.
@@ -510,7 +510,7 @@ def _clear_one(x, y, clearance, near, edges, start, items, inside, x0, y0, cell,
     return AMBIGUOUS if ins < 0 else ins
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def clear_points(px, py, clearance, near, edges, start, items, inside, x0, y0, cell, nx, ny):
     """For points (n,): 0 when at least ``clearance`` from the region and outside it,
     1 when closer or inside, AMBIGUOUS within ``DELTA`` of the decision."""
@@ -520,7 +520,7 @@ def clear_points(px, py, clearance, near, edges, start, items, inside, x0, y0, c
     return out
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def clear_grid(xs, ys, clearance, near, edges, start, items, inside, x0, y0, cell, nx, ny):
     """:func:`clear_points` over the grid of centres ``xs`` x ``ys``; shape (len(ys), len(xs))."""
     out = np.zeros((len(ys), len(xs)), np.uint8)
@@ -544,7 +544,7 @@ def queue_key(two_level, k, f):
 BFP_GOAL, BFP_EMPTY, BFP_PAUSED, BFP_NEEDS = 0, 1, 2, 3
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def bfp_kernel(heap, two_level, budget, n_t, n_phi, n_l, phi_grid, l_grid, txy, theta,
                visited, parent, forced, tables, use_table, cam0x, cam0y, i_s, j_s, sx, sy,
                phi0, half, l_min, l_max, bounds, radius, width,
@@ -705,7 +705,7 @@ def bfp_kernel(heap, two_level, budget, n_t, n_phi, n_l, phi_grid, l_grid, txy, 
     return BFP_EMPTY, -1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def heap_fill(heap, two_level, k, costs, nodes):
     """Push configurations of slice ``k`` (costs, nodes) into an OPEN heap, in order."""
     for a in range(len(nodes)):
