@@ -39,18 +39,21 @@ class CostModel:
     n_steps: int
 
     @property
-    def _f2_scale(self) -> float:
+    def f2_scale(self) -> float:
+        """``1 / (phi_range / 2)``: f2 per radian (0 for a zero range)."""
         h = self.params.phi_half_range
         return 1.0 / h if h > 0 else 0.0
 
     @property
-    def _f3_scale(self) -> float:
+    def f3_scale(self) -> float:
+        """``1 / max(l0 - l_min, l_max - l0)``: f3 per unit of distance."""
         p = self.params
         m = max(p.l0 - p.l_min, p.l_max - p.l0)
         return 1.0 / m if m > 0 else 0.0
 
     @property
-    def _f4_scale(self) -> float:
+    def f4_scale(self) -> float:
+        """``1 / (v_max * dt)``: f4 per unit of displacement."""
         p = self.params
         return 1.0 / (p.v_max * p.time_step)
 
@@ -59,13 +62,13 @@ class CostModel:
         return (n - np.asarray(k, dtype=float)) / n if n > 0 else np.zeros_like(np.asarray(k, dtype=float))
 
     def f2(self, phi: np.ndarray) -> np.ndarray:
-        return np.abs(np.asarray(phi) - self.params.phi0) * self._f2_scale
+        return np.abs(np.asarray(phi) - self.params.phi0) * self.f2_scale
 
     def f3(self, l: np.ndarray) -> np.ndarray:
-        return np.abs(np.asarray(l) - self.params.l0) * self._f3_scale
+        return np.abs(np.asarray(l) - self.params.l0) * self.f3_scale
 
     def f4(self, displacement: np.ndarray) -> np.ndarray:
-        return np.asarray(displacement) * self._f4_scale
+        return np.asarray(displacement) * self.f4_scale
 
     def step_cost(self, phi: np.ndarray, l: np.ndarray, displacement: np.ndarray) -> np.ndarray:
         """``w2*f2 + w3*f3 + w4*f4`` of samples: the per-sample part of a plan's cost."""

@@ -153,7 +153,7 @@ def optimal_search(
 
     w = cost.weights
     p = space.params
-    cargs = (limit, w.direction, w.distance, w.movement, cost._f2_scale, cost._f3_scale, cost._f4_scale, p.phi0, p.l0)
+    cargs = (limit, w.direction, w.distance, w.movement, cost.f2_scale, cost.f3_scale, cost.f4_scale, p.phi0, p.l0)
     txy, theta = space.trajectory.xy, space.trajectory.theta
     sx, sy = (float(start_xy[0]), float(start_xy[1])) if start_xy is not None else (0.0, 0.0)
     c_new = np.empty(n)

@@ -92,15 +92,15 @@ class _FastTry:
 
         self._try = segment_try
         p = space.params
-        m, v, bounds = checker._kernel_args()
+        m, v, bounds = checker.kernel_args()
         w = cost.weights
         self._head = (space.trajectory.xy, space.trajectory.theta, p.phi0, p.phi_half_range, p.l_min, p.l_max,
                       bounds, p.camera_radius + EPS, p.must_see_width,
                       m.edges, m.start, m.items, m.inside, m.origin[0], m.origin[1], m.cell, m.shape[0], m.shape[1],
                       v.edges, v.bbox, np.arange(len(v.edges), dtype=np.int64), v.start, v.items, v.inside,
                       v.origin[0], v.origin[1], v.cell, v.shape[0], v.shape[1],
-                      motion.limit, w.direction, w.distance, w.movement, cost._f2_scale, cost._f3_scale,
-                      cost._f4_scale, p.l0)
+                      motion.limit, w.direction, w.distance, w.movement, cost.f2_scale, cost.f3_scale,
+                      cost.f4_scale, p.l0)
         self._out = tuple(np.empty(max_window) for _ in range(4))
         self.checker = checker
 

@@ -235,7 +235,7 @@ def best_first_search(
         return SearchResult("ok", phi, l, 0, generated)
 
     p = space.params
-    m, v, bounds = checker._kernel_args()
+    m, v, bounds = checker.kernel_args()
     use_table = checker.mode == "table"
     tables = checker.slice_tables(0, n_t) if use_table else np.zeros((1, 1), dtype=np.uint8)
     w = cost.weights
@@ -249,8 +249,8 @@ def best_first_search(
             m.edges, m.start, m.items, m.inside, m.origin[0], m.origin[1], m.cell, m.shape[0], m.shape[1],
             v.edges, v.bbox, np.arange(len(v.edges), dtype=np.int64), v.start, v.items, v.inside,
             v.origin[0], v.origin[1], v.cell, v.shape[0], v.shape[1],
-            motion.limit, w.time, w.direction, w.distance, w.movement, cost._f2_scale, cost._f3_scale,
-            cost._f4_scale, p.l0, reasons, counters, deepest, need)
+            motion.limit, w.time, w.direction, w.distance, w.movement, cost.f2_scale, cost.f3_scale,
+            cost.f4_scale, p.l0, reasons, counters, deepest, need)
     while True:
         if deadline is not None and time.monotonic() > deadline:
             status = -1

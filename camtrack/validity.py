@@ -101,7 +101,8 @@ class ValidityChecker:
             codes[idx[~clear]] = Reason.OCCLUSION
         return codes
 
-    def _kernel_args(self):
+    def kernel_args(self) -> tuple:
+        """(motion EdgeGrid, view EdgeGrid, bounds array) for the compiled kernels, built once per scene."""
         if self._kernel is None:
             from camtrack.kernels import EdgeGrid
 
@@ -117,7 +118,7 @@ class ValidityChecker:
 
     def _view_local(self, k: int | np.ndarray) -> np.ndarray:
         """View edges that cones at slice(s) ``k`` can meet (bounding boxes near the target)."""
-        m, v, _ = self._kernel_args()
+        m, v, _ = self.kernel_args()
         txy = self.space.trajectory.xy
         if np.ndim(k) == 0:
             k = int(k)
@@ -144,7 +145,7 @@ class ValidityChecker:
         phi = np.asarray(phi, dtype=float)
         l = np.asarray(l, dtype=float)
         n = len(phi)
-        m, v, bounds = self._kernel_args()
+        m, v, bounds = self.kernel_args()
         tr = self.space.trajectory
         if np.ndim(k) == 0:
             kk = int(k)
