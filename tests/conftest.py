@@ -91,3 +91,17 @@ def database_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
     if request.param == "sqlite":
         return f"sqlite:///{tmp_path / 'store' / 'camtrack.db'}"
     return request.getfixturevalue("fresh_postgres_url")
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """Debian's headless chromium through playwright (``scripts/ensure_chromium.sh`` installs
+    it; ``make test`` runs that first, so a missing browser fails here rather than skips)."""
+    from playwright import sync_api
+
+    from tests._live_server import CHROMIUM, CHROMIUM_ARGS
+
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield b
+        b.close()

@@ -14,12 +14,10 @@ from pathlib import Path
 import httpx
 import pytest
 
-from tests._live_server import ARTIFACTS, CHROMIUM, CHROMIUM_ARGS, LiveServer, image_variance, start_server
+from tests._live_server import ARTIFACTS, LiveServer, image_variance, start_server
 
-playwright_sync = pytest.importorskip("playwright.sync_api")
 
-pytestmark = [pytest.mark.timeout(420),
-              pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="run scripts/ensure_chromium.sh first")]
+pytestmark = [pytest.mark.timeout(420)]
 
 T = 60_000  # ms: generous, for a loaded 2-core machine
 
@@ -29,14 +27,6 @@ def server(tmp_path_factory: pytest.TempPathFactory):
     srv = start_server(tmp_path_factory.mktemp("page") / "data")
     yield srv
     srv.stop()
-
-
-@pytest.fixture(scope="module")
-def browser():
-    with playwright_sync.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        yield b
-        b.close()
 
 
 class Console:

@@ -32,21 +32,18 @@ import re
 import threading
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import httpx
 import numpy as np
 import pytest
 
-from tests._live_server import CHROMIUM, CHROMIUM_ARGS, LiveServer, start_server, wait_for
+from tests._live_server import LiveServer, start_server, wait_for
 from tests.test_viewer import camera_message, decode
 from tests.test_viewer_faults import HealthPoller
 
-playwright_sync = pytest.importorskip("playwright.sync_api")
-websockets = pytest.importorskip("websockets")
+import websockets  # noqa: E402  (a pinned dev dependency: a missing one fails, never skips)
 
-pytestmark = [pytest.mark.timeout(240),
-              pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="run scripts/ensure_chromium.sh first")]
+pytestmark = [pytest.mark.timeout(240)]
 
 T = 60_000  # ms, for page waits on a loaded machine
 PLAN_RE = re.compile(r"plan `([A-Za-z0-9_-]{12})`")
@@ -266,14 +263,6 @@ def server(tmp_path_factory: pytest.TempPathFactory):
     srv = start_server(tmp_path_factory.mktemp("storm") / "data")
     yield srv
     srv.stop()
-
-
-@pytest.fixture(scope="module")
-def browser():
-    with playwright_sync.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        yield b
-        b.close()
 
 
 def test_replan_storm_one_page_ten_viewers(browser, server: LiveServer) -> None:

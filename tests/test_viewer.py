@@ -19,7 +19,7 @@ import zstandard
 
 from tests._live_server import LiveServer, start_server, wait_for
 
-websockets = pytest.importorskip("websockets")
+import websockets  # noqa: E402  (a pinned dev dependency: a missing one fails, never skips)
 
 pytestmark = pytest.mark.timeout(240)
 

@@ -36,7 +36,7 @@ import struct
 import subprocess
 import threading
 import time
-from pathlib import Path
+
 
 import httpx
 import pytest
@@ -44,7 +44,7 @@ import pytest
 from tests._live_server import LiveServer, start_server, wait_for
 from tests.test_viewer import camera_message, decode
 
-websockets = pytest.importorskip("websockets")
+import websockets  # noqa: E402  (a pinned dev dependency: a missing one fails, never skips)
 
 pytestmark = pytest.mark.timeout(180)
 
