@@ -246,6 +246,24 @@ def _clip_hits(ax, ay, bx, by, tx, ty, delta):
     return True
 
 
+@nb.njit(cache=True, inline="always")
+def _in_range(phi, l, phi0, half, l_min, l_max):
+    """The parameter bounds, exactly as :meth:`TrackingSpace.in_range` computes them."""
+    return (abs(phi - phi0) <= half + 1e-12) and (l >= l_min - 1e-12) and (l <= l_max + 1e-12)
+
+
+@nb.njit(cache=True, inline="always")
+def _edges_in_box(v_bbox, v_all, x0, y0, x1, y1, out):
+    """Write to ``out`` the edges of ``v_all`` whose bounding box meets [x0, x1] x [y0, y1]; return how many."""
+    n = 0
+    for q in range(len(v_all)):
+        e = v_all[q]
+        if v_bbox[e, 0] <= x1 and v_bbox[e, 2] >= x0 and v_bbox[e, 1] <= y1 and v_bbox[e, 3] >= y0:
+            out[n] = e
+            n += 1
+    return n
+
+
 @nb.njit(cache=True)
 def _classify_one(cx, cy, tx, ty, in_range, bounds, radius, width,
                   m_edges, m_start, m_items, m_inside, m_x0, m_y0, m_cell, m_nx, m_ny,
@@ -374,14 +392,8 @@ def segment_try(a, b, phi, l, camx, camy, txy, theta, phi0, half, l_min, l_max, 
             ang = theta[s] + math.pi + ph
             cx = tx + ll * math.cos(ang)
             cy = ty + ll * math.sin(ang)
-            n_local = 0
-            for q in range(len(v_all)):
-                e = v_all[q]
-                if v_bbox[e, 0] <= tx + reach and v_bbox[e, 2] >= tx - reach and v_bbox[e, 1] <= ty + reach \
-                        and v_bbox[e, 3] >= ty - reach:
-                    local[n_local] = e
-                    n_local += 1
-            inr = (abs(ph - phi0) <= half + 1e-12) and (ll >= l_min - 1e-12) and (ll <= l_max + 1e-12)
+            n_local = _edges_in_box(v_bbox, v_all, tx - reach, ty - reach, tx + reach, ty + reach, local)
+            inr = _in_range(ph, ll, phi0, half, l_min, l_max)
             code = _classify_one(cx, cy, tx, ty, inr, bounds, radius, width,
                                  m_edges, m_start, m_items, m_inside, m_x0, m_y0, m_cell, m_nx, m_ny,
                                  v_edges, v_bbox, local, n_local, v_start, v_items, v_inside, v_x0, v_y0,
@@ -511,18 +523,10 @@ def _clear_one(x, y, clearance, near, edges, start, items, inside, x0, y0, cell,
 
 
 @nb.njit(cache=True, nogil=True)
-def clear_points(px, py, clearance, near, edges, start, items, inside, x0, y0, cell, nx, ny):
-    """For points (n,): 0 when at least ``clearance`` from the region and outside it,
-    1 when closer or inside, AMBIGUOUS within ``DELTA`` of the decision."""
-    out = np.zeros(len(px), np.uint8)
-    for a in range(len(px)):
-        out[a] = _clear_one(px[a], py[a], clearance, near, edges, start, items, inside, x0, y0, cell, nx, ny)
-    return out
-
-
-@nb.njit(cache=True, nogil=True)
 def clear_grid(xs, ys, clearance, near, edges, start, items, inside, x0, y0, cell, nx, ny):
-    """:func:`clear_points` over the grid of centres ``xs`` x ``ys``; shape (len(ys), len(xs))."""
+    """For the grid of centres ``xs`` x ``ys``, shape (len(ys), len(xs)): 0 where a centre is at
+    least ``clearance`` from the region and outside it, 1 where closer or inside, AMBIGUOUS
+    within ``DELTA`` of the decision."""
     out = np.zeros((len(ys), len(xs)), np.uint8)
     for r in range(len(ys)):
         for c in range(len(xs)):
@@ -635,12 +639,7 @@ def bfp_kernel(heap, two_level, budget, n_t, n_phi, n_l, phi_grid, l_grid, txy, 
         n_local = 0
         if not use_table and nc:
             pad = width + 4 * DELTA
-            for e_i in range(len(v_all)):
-                e = v_all[e_i]
-                if v_bbox[e, 0] <= bx1 + pad and v_bbox[e, 2] >= bx0 - pad and v_bbox[e, 1] <= by1 + pad \
-                        and v_bbox[e, 3] >= by0 - pad:
-                    local[n_local] = e
-                    n_local += 1
+            n_local = _edges_in_box(v_bbox, v_all, bx0 - pad, by0 - pad, bx1 + pad, by1 + pad, local)
         # classify them; stop if one needs an exact code
         n_need = 0
         for a in range(nc):
@@ -652,7 +651,7 @@ def bfp_kernel(heap, two_level, budget, n_t, n_phi, n_l, phi_grid, l_grid, txy, 
             elif use_table:
                 code = tables[kn, ci * n_l + cj]
             else:
-                inr = (abs(phi - phi0) <= half + 1e-12) and (l >= l_min - 1e-12) and (l <= l_max + 1e-12)
+                inr = _in_range(phi, l, phi0, half, l_min, l_max)
                 code = _classify_one(cx, cy, tx, ty, inr, bounds, radius, width,
                                      m_edges, m_start, m_items, m_inside, m_x0, m_y0, m_cell, m_nx, m_ny,
                                      v_edges, v_bbox, local, n_local, v_start, v_items, v_inside, v_x0, v_y0,
