@@ -7,10 +7,9 @@ cooperatively and returns a plan with status ``"timeout"``, so a worker stops on
 once the deadline passes. A worker's slot is released only when its thread has really
 finished, so even a search that overran its deadline cannot push the pool past its bound.
 
-Thread safety: a scene caches *prepared* shapely geometry, and GEOS prepared geometries
-must not be queried from two threads at once (doing so segfaults the process). So each
-worker thread plans on its own shallow copy of a scene (:func:`private_scene`): the
-copy's lazily built geometry belongs to that thread alone, and is kept for its next plan.
+Thread safety: GEOS prepared geometries must not be queried from two threads at once (it
+segfaults), so :class:`camtrack.Scene` hands each thread its own prepared copy; workers
+can share scenes.
 """
 
 from __future__ import annotations
@@ -18,36 +17,15 @@ from __future__ import annotations
 import asyncio
 import threading
 import time
-from collections import OrderedDict
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import replace
 from typing import TypeVar
 
 from app.errors import PlanTimeout, ServiceBusy
-from camtrack.scene import Scene
 
-__all__ = ["PlanningPool", "private_scene"]
+__all__ = ["PlanningPool"]
 
 T = TypeVar("T")
-_local = threading.local()
-_PER_THREAD = 8
-
-
-def private_scene(scene: Scene) -> Scene:
-    """This thread's own copy of ``scene`` (same fields, none of its cached geometry)."""
-    cache: OrderedDict[int, tuple[Scene, Scene]] | None = getattr(_local, "scenes", None)
-    if cache is None:
-        cache = _local.scenes = OrderedDict()
-    hit = cache.get(id(scene))
-    if hit is not None and hit[0] is scene:
-        cache.move_to_end(id(scene))
-        return hit[1]
-    copy = replace(scene, obstacles=tuple(replace(o) for o in scene.obstacles))
-    cache[id(scene)] = (scene, copy)  # holding the original keeps its id() from being reused
-    while len(cache) > _PER_THREAD:
-        cache.popitem(last=False)
-    return copy
 
 
 class PlanningPool:

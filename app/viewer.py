@@ -699,7 +699,6 @@ class Viewer:
         return self._replan_once(plan_id, from_t, weights, None)
 
     def _replan_once(self, plan_id: str, from_t: float, weights: dict, client: Any) -> str:
-        from app.planning import private_scene
         from app.routes.plans import _plan_scene, _save
         from camtrack.replan import replan
 
@@ -717,7 +716,7 @@ class Viewer:
         self.g_replan_note.content = f"Replanning from t = {from_t:.1f} s…"
 
         def work(deadline: float) -> tuple[str, bytes]:
-            new = replan(private_scene(scene), plan, from_t, weights=w, deadline=deadline)
+            new = replan(scene, plan, from_t, weights=w, deadline=deadline)
             if new.status == "timeout":
                 raise TimeoutError(new.failure.message if new.failure else "planning deadline passed")
             return _save(self.store, new, scene_id=row.scene_id, scene_doc=scene_doc, parent_id=row.id,

@@ -46,6 +46,7 @@ replanning on one scene pays the preprocessing once.
 from __future__ import annotations
 
 import math
+import threading
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -70,6 +71,7 @@ _LEGAL, _BOUNDS, _COLLISION, _OCCLUSION = 0, 1, 2, 3
 
 _CACHE: OrderedDict = OrderedDict()
 _CACHE_SIZE = 16
+_CACHE_LOCK = threading.Lock()  # planning runs in several worker threads
 
 
 @dataclass(frozen=True, eq=False)
@@ -174,15 +176,17 @@ def clearance_raster(scene, kind: str, cell: float, cap: float) -> ClearanceRast
     # Scenes whose obstacles all block both share one raster.
     same = len(scene.motion_obstacles) == len(scene.view_obstacles) == len(scene.obstacles)
     key = (scene.sha256, "both" if same else kind, round(cell, 12), round(cap, 12), tuple(scene.bounds))
-    hit = _CACHE.get(key)
-    if hit is not None:
-        _CACHE.move_to_end(key)
-        return hit
+    with _CACHE_LOCK:
+        hit = _CACHE.get(key)
+        if hit is not None:
+            _CACHE.move_to_end(key)
+            return hit
     geom = scene.motion_geometry if kind == "motion" else scene.view_geometry
     r = _build_raster(geom, scene.bounds, cell, cap)
-    _CACHE[key] = r
-    while len(_CACHE) > _CACHE_SIZE:
-        _CACHE.popitem(last=False)
+    with _CACHE_LOCK:
+        _CACHE[key] = r
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
     return r
 
 

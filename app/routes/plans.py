@@ -17,7 +17,7 @@ from app.deps import get_catalog, get_pool, get_store, require_api_key
 from app.errors import FieldError, PlanTimeout
 from app.events import publish_plan_created
 from app.limits import check_inline_scene, limit_params
-from app.planning import PlanningPool, private_scene
+from app.planning import PlanningPool
 from app.schemas import Message, PlanCreate, PlanPage, PlanPublic, ReplanCreate, ServiceError
 from app.store import PlanRow, Store, as_utc, utcnow
 from camtrack.params import Params, ParamsError, Weights
@@ -93,7 +93,7 @@ async def create_plan(body: PlanCreate, request: Request, store: Store = Depends
     scene_doc = None if req.scene_id is not None else req.scene.to_dict()
 
     def work(deadline: float) -> tuple[str, bytes]:
-        plan = dc_replace(req, scene=private_scene(req.scene)).run(deadline=deadline)
+        plan = req.run(deadline=deadline)
         if plan.status == "timeout":
             raise PlanTimeout(_timeout_message(plan))
         return _save(store, plan, scene_id=req.scene_id, scene_doc=scene_doc)
@@ -213,7 +213,7 @@ async def replan_plan(plan_id: PlanId, body: ReplanCreate, request: Request, sto
     scene_doc = None if row.scene_doc is None else orjson.loads(row.scene_doc)
 
     def work(deadline: float) -> tuple[str, bytes]:
-        new = replan(private_scene(scene), plan, from_t, weights=weights, params=params, waypoints=waypoints, deadline=deadline)
+        new = replan(scene, plan, from_t, weights=weights, params=params, waypoints=waypoints, deadline=deadline)
         if new.status == "timeout":
             raise PlanTimeout(_timeout_message(new))
         return _save(store, new, scene_id=row.scene_id, scene_doc=scene_doc, parent_id=row.id, from_t=from_t)
