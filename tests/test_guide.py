@@ -63,9 +63,12 @@ def assert_valid(sc: Scene, wps: np.ndarray, gp: GuidePath, params: Params) -> N
         hits = np.nonzero(np.all(poly[pos[-1]:] == w, axis=1))[0]
         assert len(hits), f"waypoint {w} is not a polyline vertex"
         pos.append(pos[-1] + int(hits[0]))
-    # samples lie on the polyline
-    d = shapely.distance(shapely.LineString(poly) if len(poly) > 1 and nonzero.any() else shapely.Point(poly[0]),
-                         shapely.points(gp.xy))
+    # samples lie on the polyline (point-to-segment distances in numpy: GEOS divides by
+    # zero on segments of denormal length, which random scenes do produce)
+    a, b = poly[:-1][None], poly[1:][None]
+    ab = b - a
+    u = np.clip(((gp.xy[:, None] - a) * ab).sum(-1) / np.maximum((ab ** 2).sum(-1), 1e-300), 0.0, 1.0)
+    d = np.hypot(*(a + u[..., None] * ab - gp.xy[:, None]).transpose(2, 0, 1)).min(axis=1)
     assert np.all(d < 1e-9)
     # heading: finite, wrapped, rate limited (or fixed)
     assert np.all(np.isfinite(gp.theta)) and np.all(np.abs(gp.theta) <= math.pi)
