@@ -106,11 +106,11 @@ class ValidityChecker:
         if self._kernel is None:
             from camtrack.kernels import EdgeGrid
 
-            cache = self.scene.__dict__.setdefault("_edge_grids", {})
-            if "motion" not in cache:
-                cache["motion"] = EdgeGrid.build(self._motion, self.scene.bounds)
-                cache["view"] = EdgeGrid.build(self._view, self.scene.bounds)
-            m, v = cache["motion"], cache["view"]
+            grids = self.scene.__dict__.get("_edge_grids")
+            if grids is None:  # built at most a few times by racing threads; stored in one step
+                grids = (EdgeGrid.build(self._motion, self.scene.bounds), EdgeGrid.build(self._view, self.scene.bounds))
+                grids = self.scene.__dict__.setdefault("_edge_grids", grids)
+            m, v = grids
             p = self.space.params
             self._reach = p.l_max + p.must_see_width + p.camera_radius + 1.0
             self._kernel = (m, v, np.asarray(self.scene.bounds, dtype=float))
