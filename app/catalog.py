@@ -35,6 +35,7 @@ class SceneCatalog:
         self._cache: OrderedDict[str, Scene] = OrderedDict()
         self._cache_size = cache_size
         self._lock = threading.Lock()
+        self._deletions = 0  # bumped by every delete: a read that raced one is not cached
 
     def is_bundled(self, scene_id: str) -> bool:
         return scene_id in self.bundled
@@ -48,17 +49,20 @@ class SceneCatalog:
             if sc is not None:
                 self._cache.move_to_end(scene_id)
                 return sc
+            deletions = self._deletions
         row = self.store.get_scene(scene_id)
         if row is None:
             return None
         sc = Scene.from_dict(orjson.loads(row.doc))
-        self._remember(scene_id, sc)
+        self._remember(scene_id, sc, deletions)
         return sc
 
-    def _remember(self, scene_id: str, scene: Scene) -> None:
+    def _remember(self, scene_id: str, scene: Scene, deletions: int | None = None) -> None:
         if self._cache_size <= 0:
             return
         with self._lock:
+            if deletions is not None and deletions != self._deletions:
+                return  # a scene was deleted while this one was read: it may be the one
             self._cache[scene_id] = scene
             self._cache.move_to_end(scene_id)
             while len(self._cache) > self._cache_size:
@@ -79,9 +83,11 @@ class SceneCatalog:
         return row
 
     def delete(self, scene_id: str) -> bool:
+        deleted = self.store.delete_scene(scene_id)
         with self._lock:
             self._cache.pop(scene_id, None)
-        return self.store.delete_scene(scene_id)
+            self._deletions += 1
+        return deleted
 
     def summaries(self) -> list[dict]:
         out = [bundled_summary(sid, sc) for sid, sc in self.bundled.items()]
