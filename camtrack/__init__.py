@@ -10,16 +10,19 @@ The method is Li & Yu, "Planning Tracking Motions for an Intelligent Virtual Cam
 """
 
 from camtrack.bundled import bundled_scene, bundled_scenes
-from camtrack.params import Params, ParamsError, Weights
-from camtrack.plan import Plan, PlanError, PlanStats
+from camtrack.errors import FieldError, GuideError, ParamsError, PlanError, ReplanError, RequestError, SceneError
+from camtrack.params import Params, Weights
+from camtrack.plan import Plan, PlanStats
 from camtrack.planner import plan_tour, warm_up
-from camtrack.replan import ReplanError, replan
-from camtrack.request import PlanRequest, RequestError
-from camtrack.scene import Obstacle, Scene, SceneError, Tour
+from camtrack.replan import replan
+from camtrack.request import PlanRequest
+from camtrack.scene import Obstacle, Scene, Tour
 from camtrack.scene.loaders import load_scene, parse_scene_bytes
 from camtrack.validate import ValidationReport, Violation, validate_plan
 
 __all__ = [
+    "FieldError",
+    "GuideError",
     "Obstacle",
     "Params",
     "ParamsError",

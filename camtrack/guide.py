@@ -55,15 +55,12 @@ import shapely
 
 from camtrack.gridsearch import GridSearchError, NoPathError, SearchTimeout, astar_grid
 from camtrack.params import Params
-from camtrack.scene.model import Scene, SceneError
+from camtrack.errors import GuideError, SceneError
+from camtrack.scene.model import Scene
+from camtrack.scene.waypoints import check_waypoints
 
 __all__ = ["GuideError", "GuidePath", "plan_guide", "segments_clear"]
 
-
-
-class GuideError(SceneError):
-    """The guide's path cannot be planned; ``where`` names the waypoint (``"waypoints[3]"``)
-    or parameter at fault."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -369,53 +366,6 @@ class _Planner:
         return poly, np.asarray(vidx, dtype=np.int64)
 
 
-# ---------------------------------------------------------------------------- checks
-def _check_waypoints(scene: Scene, waypoints: object, radius: float) -> np.ndarray:
-    try:
-        wps = np.asarray(waypoints, dtype=float)
-    except (TypeError, ValueError):
-        raise GuideError("waypoints", "must be an array of [x, y] points") from None
-    if wps.ndim != 2 or wps.shape[1] != 2:
-        raise GuideError("waypoints", f"must have shape (k, 2), got {wps.shape}")
-    if len(wps) < 2:
-        raise GuideError("waypoints", f"a tour needs at least 2 waypoints, got {len(wps)}")
-    xmin, ymin, xmax, ymax = scene.bounds
-    for i, p in enumerate(wps):
-        if not np.all(np.isfinite(p)):
-            raise GuideError(f"waypoints[{i}]", f"waypoint {i} has a non-finite coordinate {p.tolist()}")
-        if not (xmin <= p[0] <= xmax and ymin <= p[1] <= ymax):
-            raise GuideError(
-                f"waypoints[{i}]", f"waypoint {i} at {_fmt(p)} lies outside the bounds {list(scene.bounds)}"
-            )
-        if not (xmin + radius <= p[0] <= xmax - radius and ymin + radius <= p[1] <= ymax - radius):
-            raise GuideError(
-                f"waypoints[{i}]",
-                f"waypoint {i} at {_fmt(p)} is closer than guide_radius {radius:g} to the edge of the bounds",
-            )
-    if scene.obstacles:
-        geoms = np.array([o.geometry for o in scene.obstacles], dtype=object)
-        pts = shapely.points(wps)
-        d = shapely.distance(geoms[None, :], pts[:, None])  # (k, n_obstacles)
-        for i in range(len(wps)):
-            j = int(np.argmin(d[i]))
-            o = scene.obstacles[j]
-            kind = {"both": "", "motion": "motion-only ", "view": "view-only "}.get(o.blocks, "")
-            if d[i, j] == 0:
-                raise GuideError(
-                    f"waypoints[{i}]",
-                    f"waypoint {i} at {_fmt(wps[i])} lies inside {kind}obstacle {o.id!r}"
-                    + (" (view-only obstacles block the guide too: it could never be seen there)"
-                       if o.blocks == "view" else ""),
-                )
-            if d[i, j] < radius:
-                raise GuideError(
-                    f"waypoints[{i}]",
-                    f"waypoint {i} at {_fmt(wps[i])} is {d[i, j]:.3g} from {kind}obstacle {o.id!r}, "
-                    f"closer than guide_radius {radius:g}",
-                )
-    return wps
-
-
 # ---------------------------------------------------------------------------- timing
 def _sample(poly: np.ndarray, vidx: np.ndarray, step: float, max_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Arc-length samples: returns (s (N,), xy (N, 2), waypoint sample index (k,))."""
@@ -532,7 +482,10 @@ def plan_guide(
         When ``deadline`` passes.
     """
     radius = float(params.guide_radius)
-    wps = _check_waypoints(scene, waypoints, radius)
+    try:
+        wps = check_waypoints(scene, waypoints, radius=radius, min_count=2)
+    except SceneError as e:
+        raise GuideError(e.where, e.message) from None
     dt = float(params.time_step)
     step = float(params.guide_speed) * dt
     planner = _Planner(scene, wps, params, deadline)

@@ -11,16 +11,9 @@ import math
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
+from camtrack.errors import ParamsError
+
 __all__ = ["Params", "ParamsError", "Weights"]
-
-
-class ParamsError(ValueError):
-    """An invalid weight or parameter; ``where`` names the field (e.g. ``params.l_min``)."""
-
-    def __init__(self, where: str, message: str) -> None:
-        self.where = where
-        self.message = message
-        super().__init__(f"{where}: {message}")
 
 
 @dataclass(frozen=True)
@@ -38,7 +31,17 @@ class Weights:
 
     @classmethod
     def from_dict(cls, d: Any, *, where: str = "weights") -> Weights:
-        return _from_dict(cls, d, where)
+        """Read ``{"time": .., "direction": .., ...}`` (omitted fields keep their defaults)."""
+        w = _from_dict(cls, d, where)
+        w.check(where=where)
+        return w
+
+    def check(self, *, where: str = "weights") -> None:
+        """Raise :class:`ParamsError` for a negative weight."""
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if v < 0:
+                raise ParamsError(f"{where}.{f.name}", f"must be >= 0, got {v}")
 
     def to_dict(self) -> dict[str, float]:
         return asdict(self)

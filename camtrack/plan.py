@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from camtrack.errors import PlanError
 from camtrack.params import Params, Weights
 from camtrack.tracking import SearchFailure
 
@@ -19,15 +20,6 @@ PLAN_SCHEMA = "camtrack.plan/1"
 STATUSES = ("ok", "infeasible", "timeout")
 CSV_COLUMNS = ("t", "target_x", "target_y", "target_theta", "camera_x", "camera_y", "camera_heading",
                "camera_phi", "camera_l", "camera_view_angle")
-
-
-class PlanError(ValueError):
-    """A plan document that cannot be read; ``where`` names the field."""
-
-    def __init__(self, where: str, message: str) -> None:
-        self.where = where
-        self.message = message
-        super().__init__(f"{where}: {message}")
 
 
 @dataclass(frozen=True)

@@ -15,25 +15,18 @@ from dataclasses import replace
 
 import numpy as np
 
+from camtrack.errors import ReplanError
 from camtrack.gridsearch import SearchTimeout
 from camtrack.params import Params, Weights
 from camtrack.plan import Plan, PlanStats
 from camtrack.planner import track
 from camtrack.scene import Scene, SceneError
+from camtrack.scene.waypoints import check_waypoints
 from camtrack.space import TargetTrajectory
 from camtrack.tracking import SearchFailure
 from camtrack.validate import validate_plan
 
 __all__ = ["ReplanError", "replan"]
-
-
-class ReplanError(ValueError):
-    """A replan that cannot be made; ``where`` names the field at fault."""
-
-    def __init__(self, where: str, message: str) -> None:
-        self.where = where
-        self.message = message
-        super().__init__(f"{where}: {message}")
 
 
 def _visited(plan: Plan, upto: int) -> int:
@@ -112,9 +105,8 @@ def replan(
         if len(rest) == 0:
             rest = plan.waypoints[-1:]
     else:
-        rest = np.asarray(waypoints, dtype=float).reshape(-1, 2)
         try:
-            scene.check_waypoints(rest)
+            rest = check_waypoints(scene, waypoints, radius=params.guide_radius)
         except SceneError as e:
             raise ReplanError(e.where, e.message) from None
     tour_wps = np.vstack([plan.waypoints[:done], rest])  # what the joined plan must visit

@@ -9,21 +9,14 @@ from typing import Any
 
 import numpy as np
 
+from camtrack.errors import RequestError, prefixed
 from camtrack.params import Params, ParamsError, Weights
 from camtrack.planner import PLANNERS, plan_tour
 from camtrack.plan import Plan
 from camtrack.scene import Scene, SceneError
+from camtrack.scene.waypoints import check_waypoints, parse_waypoints
 
 __all__ = ["PlanRequest", "RequestError"]
-
-
-class RequestError(ValueError):
-    """An invalid plan request; ``where`` names the field (e.g. ``waypoints[2]``)."""
-
-    def __init__(self, where: str, message: str) -> None:
-        self.where = where
-        self.message = message
-        super().__init__(f"{where}: {message}" if where else message)
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,7 +73,7 @@ class PlanRequest:
             try:
                 scene = Scene.from_dict(inline)
             except SceneError as e:
-                raise RequestError(_join("scene", e.where), e.message) from None
+                raise RequestError(prefixed("scene", e.where), e.message) from None
         try:
             weights = Weights.from_dict(doc.get("weights"))
             raw_params = doc.get("params")
@@ -90,28 +83,13 @@ class PlanRequest:
             params = Params.from_dict({**base, **(raw_params or {})})
         except ParamsError as e:
             raise RequestError(e.where, e.message) from None
-        for name in ("time", "direction", "distance", "movement"):
-            if getattr(weights, name) < 0:
-                raise RequestError(f"weights.{name}", f"must be >= 0, got {getattr(weights, name)}")
         planner = doc.get("planner", "bfp")
         if planner not in PLANNERS:
             raise RequestError("planner", f"unknown planner {planner!r}; use one of {', '.join(PLANNERS)}")
         wps = None
         if doc.get("waypoints") is not None:
-            raw = doc["waypoints"]
-            if not isinstance(raw, list) or len(raw) < 2:
-                raise RequestError("waypoints", "give at least 2 waypoints as [[x, y], ...]")
-            pts = []
-            for i, w in enumerate(raw):
-                if (not isinstance(w, list) or len(w) != 2
-                        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in w)):
-                    raise RequestError(f"waypoints[{i}]", f"expected [x, y] numbers, got {w!r}")
-                if not all(math.isfinite(v) for v in w):
-                    raise RequestError(f"waypoints[{i}]", "non-finite coordinate")
-                pts.append(w)
-            wps = np.asarray(pts, dtype=float)
             try:
-                scene.check_waypoints(wps)
+                wps = check_waypoints(scene, parse_waypoints(doc["waypoints"]), radius=params.guide_radius)
             except SceneError as e:
                 raise RequestError(e.where, e.message) from None
         elif scene.tour is None:
@@ -140,7 +118,3 @@ class PlanRequest:
         """Plan this request (see :func:`camtrack.plan_tour`)."""
         return plan_tour(self.scene, waypoints=self.waypoints, weights=self.weights, params=self.params,
                          planner=self.planner, start=self.start, deadline=deadline, progress=progress)
-
-
-def _join(prefix: str, where: str) -> str:
-    return f"{prefix}.{where}" if where else prefix

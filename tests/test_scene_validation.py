@@ -121,14 +121,16 @@ def test_waypoint_outside_bounds():
     assert "lies outside the bounds" in e.message
 
 
-def test_waypoint_inside_motion_obstacle():
+def test_waypoint_inside_an_obstacle():
     e = error(doc(tour={"waypoints": [[5, 5], [20, 15], [95, 45]]}))
     assert e.where == "tour.waypoints[1]"
-    assert "inside motion-blocking obstacle 'press-1'" in e.message
+    assert "lies inside obstacle 'press-1'" in e.message
     e = error(doc(tour={"waypoints": [[5, 5], [40.5, 25]]}))
-    assert e.where == "tour.waypoints[1]" and "'glass'" in e.message
-    # a view-only obstacle does not stop the guide
-    Scene.from_dict(doc(tour={"waypoints": [[5, 5], [65, 11]]}))
+    assert e.where == "tour.waypoints[1]" and "motion-only obstacle 'glass'" in e.message
+    # one rule for every checker: a view-only obstacle stops the guide too (it could not be seen)
+    e = error(doc(tour={"waypoints": [[5, 5], [65, 11]]}))
+    assert e.where == "tour.waypoints[1]" and "view-only obstacle 'banner'" in e.message
+    assert "could never be seen" in e.message
 
 
 def test_tour_needs_two_waypoints():

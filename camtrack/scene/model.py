@@ -23,6 +23,10 @@ from typing import Any
 import numpy as np
 import shapely
 
+from camtrack.errors import ParamsError, SceneError
+from camtrack.params import Params
+from camtrack.scene.waypoints import check_waypoints
+
 __all__ = [
     "BLOCKS",
     "MAX_OBSTACLES",
@@ -41,24 +45,6 @@ _CORE_KEYS = frozenset({"schema", "name", "units", "bounds", "obstacles", "tour"
 BLOCKS = ("both", "motion", "view")
 MAX_VERTICES = 500_000
 MAX_OBSTACLES = 50_000
-
-
-class SceneError(ValueError):
-    """A scene document or layout map that cannot be used.
-
-    Parameters
-    ----------
-    where : str
-        Where the problem is, as a path into the document, e.g.
-        ``"obstacles[3] (id 'press-1').polygon[2]"``.
-    message : str
-        What is wrong, in plain words.
-    """
-
-    def __init__(self, where: str, message: str) -> None:
-        self.where = where
-        self.message = message
-        super().__init__(f"{where}: {message}" if where else message)
 
 
 @dataclass(frozen=True)
@@ -418,8 +404,6 @@ class Scene:
             tp = t.get("params") or {}
             if not isinstance(tp, dict):
                 raise SceneError("tour.params", "must be an object of parameter overrides")
-            from camtrack.params import Params, ParamsError
-
             try:
                 Params.from_dict(tp, where="tour.params")
             except ParamsError as e:
@@ -451,7 +435,7 @@ class Scene:
         Checks: bounds non-empty; each obstacle has a unique id, a known ``blocks``,
         rings of >= 3 distinct vertices with finite coordinates, no self-intersection,
         non-zero area, and lies inside the bounds; tour waypoints inside the bounds and
-        outside motion-blocking obstacles.
+        outside every obstacle (:func:`camtrack.scene.waypoints.check_waypoints`).
         """
         limits = limits or DEFAULT_LIMITS
         limits.check(obstacles=len(self.obstacles))
@@ -489,28 +473,7 @@ class Scene:
                     f"vertex {pts[k].tolist()} lies outside the bounds {list(self.bounds)}",
                 )
         if self.tour is not None:
-            self.check_waypoints(self.tour.waypoints, where="tour.waypoints")
-
-    def check_waypoints(self, waypoints: np.ndarray, *, where: str = "waypoints") -> None:
-        """Raise :class:`SceneError` for a waypoint outside the bounds or inside an obstacle.
-
-        Parameters
-        ----------
-        waypoints : ndarray, shape (k, 2)
-        """
-        xmin, ymin, xmax, ymax = self.bounds
-        wps = np.asarray(waypoints, dtype=float).reshape(-1, 2)
-        for i, (x, y) in enumerate(wps):
-            if not (math.isfinite(x) and math.isfinite(y)):
-                raise SceneError(f"{where}[{i}]", "non-finite coordinate")
-            if not (xmin <= x <= xmax and ymin <= y <= ymax):
-                raise SceneError(f"{where}[{i}]", f"waypoint {[float(x), float(y)]} lies outside the bounds "
-                                                  f"{list(self.bounds)}")
-            for o in self.obstacles:
-                if o.blocks_motion and o.geometry.intersects(shapely.Point(x, y)):
-                    raise SceneError(
-                        f"{where}[{i}]", f"waypoint {[float(x), float(y)]} lies inside motion-blocking obstacle {o.id!r}"
-                    )
+            check_waypoints(self, self.tour.waypoints, where="tour.waypoints", min_count=2)
 
 
 def _check_ring(ring: np.ndarray, where: str) -> None:
