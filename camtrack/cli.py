@@ -11,8 +11,17 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
+
+from camtrack.bundled import bundled_scene, bundled_scenes
+from camtrack.errors import FieldError
+from camtrack.plan import Plan
+from camtrack.request import PlanRequest
+from camtrack.scene import Scene
+from camtrack.scene.loaders import load_scene
+from camtrack.validate import validate_plan
 
 __all__ = ["main"]
 
@@ -61,9 +70,7 @@ def _read_json(path: str) -> Any:
         raise ValueError(f"{path}: invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
 
 
-def _lookup(scene_id: str):
-    from camtrack.bundled import bundled_scene
-
+def _lookup(scene_id: str) -> Scene | None:
     return bundled_scene(scene_id)
 
 
@@ -79,10 +86,6 @@ def _summary(plan) -> str:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from camtrack.params import ParamsError
-    from camtrack.request import PlanRequest, RequestError
-    from camtrack.scene import SceneError
-    from camtrack.scene.loaders import load_scene
 
     try:
         if args.request:
@@ -99,7 +102,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
         else:
             return _fail("give a SCENE or --request REQUEST.json")
         if args.planner and args.request:
-            from dataclasses import replace
 
             req = replace(req, planner=args.planner)
         progress = _Progress("planning")
@@ -107,7 +109,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
             plan = req.run(progress=progress)
         finally:
             progress.close()
-    except (RequestError, SceneError, ParamsError, ValueError) as e:
+    except (FieldError, ValueError) as e:
         return _fail(str(e))
     text = json.dumps(plan.to_dict(), indent=None if args.compact else 1)
     if args.out:
@@ -120,17 +122,13 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    from camtrack.plan import Plan, PlanError
-    from camtrack.scene import SceneError
-    from camtrack.scene.loaders import load_scene
-    from camtrack.validate import validate_plan
 
     try:
         scene = _lookup(args.scene) if not Path(args.scene).exists() else load_scene(args.scene)
         if scene is None:
             return _fail(f"{args.scene}: no such file or bundled scene")
         plan = Plan.from_dict(_read_json(args.plan))
-    except (SceneError, PlanError, ValueError) as e:
+    except (FieldError, ValueError) as e:
         return _fail(str(e))
     report = validate_plan(scene, plan)
     print(f"{args.plan}: plan status {plan.status}; " + report.summary())
@@ -138,7 +136,6 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_scenes(args: argparse.Namespace) -> int:
-    from camtrack.bundled import bundled_scenes
 
     for sid, s in bundled_scenes().items():
         tour = f"{len(s.tour.waypoints)} waypoints" if s.tour else "no tour"
@@ -147,12 +144,10 @@ def cmd_scenes(args: argparse.Namespace) -> int:
 
 
 def cmd_import(args: argparse.Namespace) -> int:
-    from camtrack.scene import SceneError
-    from camtrack.scene.loaders import load_scene
 
     try:
         scene = load_scene(args.map)
-    except (SceneError, ValueError) as e:
+    except (FieldError, ValueError) as e:
         return _fail(str(e))
     text = json.dumps(scene.to_dict(), indent=1)
     if args.out:

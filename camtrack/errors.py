@@ -19,7 +19,7 @@ Examples
 from __future__ import annotations
 
 __all__ = ["FieldError", "GuideError", "ParamsError", "PlanError", "ReplanError", "RequestError", "SceneError",
-           "prefixed"]
+           "fmt_point", "prefixed"]
 
 
 class FieldError(ValueError):
@@ -36,6 +36,11 @@ class FieldError(ValueError):
         self.where = where
         self.message = message
         super().__init__(f"{where}: {message}" if where else message)
+
+
+def fmt_point(p) -> str:
+    """A point for a message: ``fmt_point((1.0, 2.5)) == "[1, 2.5]"``."""
+    return f"[{float(p[0]):g}, {float(p[1]):g}]"
 
 
 def prefixed(prefix: str, where: str) -> str:

@@ -12,7 +12,7 @@ import numpy as np
 
 from camtrack.errors import PlanError
 from camtrack.params import Params, Weights
-from camtrack.tracking import SearchFailure
+from camtrack.tracking.result import SearchFailure
 
 __all__ = ["PLAN_SCHEMA", "STATUSES", "Plan", "PlanError", "PlanStats"]
 

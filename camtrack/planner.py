@@ -7,36 +7,51 @@ is measured against), smoothing, and the view-angle pass.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
 
-from camtrack.cost import CostModel
-from camtrack.gridsearch import SearchTimeout
-
-from camtrack.params import Params, ParamsError, Weights
+from camtrack.errors import ParamsError, SceneError
+from camtrack.guide import SearchTimeout, plan_guide
+from camtrack.params import Params, Weights
 from camtrack.plan import Plan, PlanStats
-from camtrack.postprocess import smooth_path, view_angles
-from camtrack.scene import Scene, SceneError
-from camtrack.space import TargetTrajectory, TrackingSpace
-from camtrack.tracking import SearchFailure, SearchResult, best_first_search
-from camtrack.validity import MotionChecker, ValidityChecker
+from camtrack.scene import Scene
+from camtrack.tracking import (
+    SearchFailure,
+    SearchResult,
+    TargetTrajectory,
+    TrackingProblem,
+    best_first_search,
+    optimal_search,
+    smooth_path,
+    view_angles,
+)
 
-__all__ = ["PLANNERS", "plan_tour", "track", "warm_up"]
+__all__ = ["PLANNERS", "legality_mode", "plan_tour", "track", "warm_up"]
 
 PLANNERS = ("bfp", "optimal")
 
 
-def _resolve_mode(params: Params, planner: str) -> str:
-    # The optimal planner visits every reachable node, so it always works from slice
-    # tables. BFP touches a thin tube of the space: on the fly (the compiled kernels) is
-    # faster there (measured: ~10 ms against ~150 ms tabulating fig. 4's 515 slices).
+def legality_mode(params: Params, planner: str) -> str:
+    """How legality is evaluated for ``planner``: ``params.legality``, with ``"auto"`` resolved.
+
+    The optimal planner visits every reachable node, so it always works from slice
+    tables. BFP touches a thin tube of the space: on the fly (the compiled kernels) is
+    faster there (measured: ~10 ms against ~150 ms tabulating fig. 4's 515 slices).
+    """
     if planner == "optimal":
         return "table"
     return "on_the_fly" if params.legality == "auto" else params.legality
+
+
+def _search(problem: TrackingProblem, planner: str, start: tuple[float, float] | None, deadline: float | None,
+            progress: Callable[[float], None] | None) -> SearchResult:
+    if planner == "bfp":
+        return best_first_search(problem, start=start, queue=problem.params.queue, deadline=deadline,
+                                 progress=progress)
+    return optimal_search(problem, start=start, deadline=deadline, progress=progress)
 
 
 def track(
@@ -51,7 +66,7 @@ def track(
     deadline: float | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> tuple[SearchResult, np.ndarray, PlanStats]:
-    """Plan the camera along a given target trajectory.
+    """Plan the camera along a given target trajectory: search, smoothing, view angles.
 
     Returns
     -------
@@ -65,27 +80,17 @@ def track(
     if planner not in PLANNERS:
         raise ParamsError("planner", f"unknown planner {planner!r}; use one of {', '.join(PLANNERS)}")
     t0 = time.perf_counter()
-    space = TrackingSpace(trajectory, params)
-    mode = _resolve_mode(params, planner)
-    checker = ValidityChecker(scene, space, mode=mode)
-    motion = MotionChecker(space)
-    cost = CostModel(weights, params, space.n_t)
-    if planner == "bfp":
-        res = best_first_search(space, checker, motion, cost, start=start, queue=params.queue,
-                                deadline=deadline, progress=progress)
-    else:
-        from camtrack.optimal import optimal_search
-
-        res = optimal_search(space, checker, motion, cost, start=start, deadline=deadline, progress=progress)
+    mode = legality_mode(params, planner)
+    problem = TrackingProblem.build(scene, trajectory, params, weights, legality=mode)
+    res = _search(problem, planner, start, deadline, progress)
     t1 = time.perf_counter()
     phi, l = res.phi, res.l
     replaced = 0
     if res.status == "ok" and params.smoothing and len(phi) > 2:
-        phi, l, replaced = smooth_path(space, checker, motion, cost, phi, l)
+        phi, l, replaced = smooth_path(problem, phi, l)
         res = replace(res, phi=phi, l=l)
     m = len(phi)
-    ks = np.arange(m)
-    cam_xy = space.camera_xy(ks, phi, l) if m else np.zeros((0, 2))
+    cam_xy = problem.space.camera_xy(np.arange(m), phi, l) if m else np.zeros((0, 2))
     if m:
         heading, va = view_angles(cam_xy, trajectory.xy[:m], params.fov_half_angle, initial_heading=initial_heading)
     else:
@@ -98,11 +103,11 @@ def track(
         postprocess_ms=(t2 - t1) * 1e3,
         expanded=res.expanded,
         generated=res.generated,
-        cost=cost.path_cost(phi, l, cam_xy) if m else 0.0,
+        cost=problem.cost.path_cost(phi, l, cam_xy) if m else 0.0,
         camera_path_length=float(disp.sum()),
-        max_camera_speed=float(disp.max() / space.dt) if len(disp) else 0.0,
+        max_camera_speed=float(disp.max() / problem.space.dt) if len(disp) else 0.0,
         legality=mode,
-        legality_evaluated=checker.evaluated,
+        legality_evaluated=problem.validity.counts.evaluated,
         smoothed_segments=replaced,
     )
     return res, camera, stats
@@ -164,8 +169,6 @@ def plan_tour(
             params = replace(params, guide_heading_deg=scene.tour.heading_deg)
     wps = np.asarray(waypoints, dtype=float).reshape(-1, 2)
     resolved = params.resolved()
-    from camtrack.guide import plan_guide
-
     try:
         guide = plan_guide(scene, wps, params, deadline=deadline)
     except SearchTimeout:
@@ -184,13 +187,6 @@ def plan_tour(
     stats = replace(stats, guide_ms=(t1 - t0) * 1e3, planning_ms=(t_end - t0) * 1e3)
     return Plan(res.status, planner, scene.name, scene.sha256, wps, weights, resolved, guide.t[:m].copy(),
                 target, camera, stats, res.failure)
-
-
-def deg_start(start: dict | None) -> tuple[float, float] | None:
-    """``{"phi_deg": .., "l": ..}`` to ``(phi, l)`` in radians."""
-    if start is None:
-        return None
-    return (math.radians(float(start.get("phi_deg", 0.0))), float(start["l"]))
 
 
 def warm_up() -> float:

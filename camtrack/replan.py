@@ -16,14 +16,13 @@ from dataclasses import replace
 import numpy as np
 
 from camtrack.errors import ReplanError
-from camtrack.gridsearch import SearchTimeout
+from camtrack.guide import SearchTimeout, plan_guide
 from camtrack.params import Params, Weights
 from camtrack.plan import Plan, PlanStats
 from camtrack.planner import track
 from camtrack.scene import Scene, SceneError
 from camtrack.scene.waypoints import check_waypoints
-from camtrack.space import TargetTrajectory
-from camtrack.tracking import SearchFailure
+from camtrack.tracking import CostModel, SearchFailure, TargetTrajectory
 from camtrack.validate import validate_plan
 
 __all__ = ["ReplanError", "replan"]
@@ -80,8 +79,6 @@ def replan(
         ``from_t`` outside the plan, a changed ``dt``, or a travelled part that breaks the
         new parameters.
     """
-    from camtrack.guide import plan_guide
-
     t0 = time.perf_counter()
     if plan.n < 2:
         raise ReplanError("from_t", "the plan has fewer than 2 samples")
@@ -148,8 +145,6 @@ def replan(
 def _join(plan: Plan, k0: int, status: str, weights: Weights, params: Params, target: np.ndarray,
           camera: np.ndarray, stats: PlanStats, failure, scene: Scene, waypoints: np.ndarray) -> Plan:
     """Old samples 0..k0, then the new ones from their second sample on (the first is k0)."""
-    from camtrack.cost import CostModel
-
     new_t = plan.t[k0] + np.arange(len(target)) * params.time_step
     t = np.concatenate([plan.t[: k0 + 1], new_t[1:]])
     tg = np.vstack([plan.target[: k0 + 1], target[1:]]) if len(target) else plan.target[: k0 + 1].copy()

@@ -11,8 +11,8 @@ import numpy as np
 
 from camtrack.errors import RequestError, prefixed
 from camtrack.params import Params, ParamsError, Weights
-from camtrack.planner import PLANNERS, plan_tour
 from camtrack.plan import Plan
+from camtrack.planner import PLANNERS, plan_tour
 from camtrack.scene import Scene, SceneError
 from camtrack.scene.waypoints import check_waypoints, parse_waypoints
 

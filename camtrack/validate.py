@@ -120,9 +120,7 @@ def validate_plan(scene: Scene, plan: Plan) -> ValidationReport:
             out.append(Violation("times", f"samples not evenly spaced: step {t[k + 1] - t[k]:.9g} != dt {dt}",
                                  int(k + 1), float(t[k + 1])))
     g_xy = plan.target[:, :2]
-    theta = plan.target[:, 2]
     c_xy = plan.camera[:, :2]
-    heading, phi, l, va = plan.camera[:, 2], plan.camera[:, 3], plan.camera[:, 4], plan.camera[:, 5]
     if not (np.all(np.isfinite(plan.camera)) and np.all(np.isfinite(plan.target))):
         out.append(Violation("finite", "non-finite numbers in the samples"))
         return ValidationReport(tuple(out), n, tuple(checks))
@@ -130,55 +128,76 @@ def validate_plan(scene: Scene, plan: Plan) -> ValidationReport:
     _disc_violations(scene, g_xy, p.guide_radius, scene.motion_obstacles, "guide", t, out)
     _disc_violations(scene, c_xy, p.camera_radius, scene.motion_obstacles, "camera", t, out)
 
-    view = scene.view_obstacles
-    if view:
-        tri = cone_triangles(c_xy, g_xy, p.must_see_width)
-        polys = shapely.polygons(np.concatenate([tri, tri[:, :1]], axis=1))
-        geoms = [o.geometry for o in view]
-        tree = shapely.STRtree(geoms)
-        si, oi = tree.query(polys, predicate="intersects")
-        for s, o in zip(si, oi):
-            out.append(Violation("occlusion", f"view-blocking obstacle {view[o].id!r} cuts the visibility cone",
-                                 int(s), float(t[s])))
-
-    for k in np.nonzero((l < p.l_min - _TOL) | (l > p.l_max + _TOL))[0]:
-        out.append(Violation("distance", f"view distance l = {l[k]:.6g} outside [{p.l_min}, {p.l_max}]", int(k), float(t[k])))
-    dphi = np.abs(phi - p.phi0)
-    for k in np.nonzero(dphi > p.phi_half_range + _TOL)[0]:
-        out.append(Violation("direction", f"tracking direction {math.degrees(phi[k]):.4f} deg is more than "
-                                          f"{p.phi_range_deg / 2} deg from phi0", int(k), float(t[k])))
-    for k in np.nonzero(np.abs(va) > p.fov_half_angle + _TOL)[0]:
-        out.append(Violation("view_angle", f"|view_angle| = {math.degrees(abs(va[k])):.4f} deg exceeds "
-                                           f"{p.fov_half_angle_deg} deg: the guide is out of view", int(k), float(t[k])))
-
-    expect = camera_positions(g_xy, theta, phi, l)
-    err = np.hypot(*(expect - c_xy).T)
-    for k in np.nonzero(err > 1e-6 * max(1.0, p.l_max))[0]:
-        out.append(Violation("consistency", f"camera position is {err[k]:.3g} away from target + (phi, l)", int(k), float(t[k])))
-    d = g_xy - c_xy
-    bearing = np.arctan2(d[:, 1], d[:, 0])
-    va_err = np.abs(wrap_angle(wrap_angle(heading - bearing) - va))
-    for k in np.nonzero(va_err > 1e-6)[0]:
-        out.append(Violation("consistency", "view_angle does not equal heading minus the bearing to the guide",
-                             int(k), float(t[k])))
-
+    _occlusion_violations(scene, c_xy, g_xy, p.must_see_width, t, out)
+    _range_violations(plan, out)
+    _consistency_violations(plan, out)
     if n > 1:
         step = np.hypot(*np.diff(c_xy, axis=0).T)
         lim = p.v_max * dt
         for k in np.nonzero(step > lim * (1 + 1e-9) + _TOL)[0]:
             out.append(Violation("speed", f"camera moves {step[k]:.6g} in one step, more than v_max * dt = {lim:.6g}",
                                  int(k + 1), float(t[k + 1])))
-
     if plan.status == "ok":
         checks.append("waypoints")
-        k0 = 0
-        for i, w in enumerate(plan.waypoints):
-            dist = np.hypot(g_xy[k0:, 0] - w[0], g_xy[k0:, 1] - w[1])
-            hit = np.nonzero(dist <= p.waypoint_tolerance + _TOL)[0]
-            if len(hit) == 0:
-                out.append(Violation("waypoints", f"the guide never passes within {p.waypoint_tolerance} of waypoint "
-                                                  f"{i} at {w.tolist()} after sample {k0}"))
-                break
-            k0 += int(hit[0])
+        _waypoint_violations(plan, out)
     out.sort(key=lambda v: (-1 if v.sample is None else v.sample))
     return ValidationReport(tuple(out), n, tuple(checks))
+
+
+def _occlusion_violations(scene: Scene, c_xy: np.ndarray, g_xy: np.ndarray, width: float, t: np.ndarray,
+                          out: list) -> None:
+    view = scene.view_obstacles
+    if not view:
+        return
+    tri = cone_triangles(c_xy, g_xy, width)
+    polys = shapely.polygons(np.concatenate([tri, tri[:, :1]], axis=1))
+    tree = shapely.STRtree([o.geometry for o in view])
+    si, oi = tree.query(polys, predicate="intersects")
+    for s, o in zip(si, oi):
+        out.append(Violation("occlusion", f"view-blocking obstacle {view[o].id!r} cuts the visibility cone",
+                             int(s), float(t[s])))
+
+
+def _range_violations(plan: Plan, out: list) -> None:
+    """View distance, tracking direction and view angle within their ranges."""
+    p, t = plan.params, plan.t
+    phi, l, va = plan.camera[:, 3], plan.camera[:, 4], plan.camera[:, 5]
+    for k in np.nonzero((l < p.l_min - _TOL) | (l > p.l_max + _TOL))[0]:
+        out.append(Violation("distance", f"view distance l = {l[k]:.6g} outside [{p.l_min}, {p.l_max}]", int(k),
+                             float(t[k])))
+    for k in np.nonzero(np.abs(phi - p.phi0) > p.phi_half_range + _TOL)[0]:
+        out.append(Violation("direction", f"tracking direction {math.degrees(phi[k]):.4f} deg is more than "
+                                          f"{p.phi_range_deg / 2} deg from phi0", int(k), float(t[k])))
+    for k in np.nonzero(np.abs(va) > p.fov_half_angle + _TOL)[0]:
+        out.append(Violation("view_angle", f"|view_angle| = {math.degrees(abs(va[k])):.4f} deg exceeds "
+                                           f"{p.fov_half_angle_deg} deg: the guide is out of view", int(k), float(t[k])))
+
+
+def _consistency_violations(plan: Plan, out: list) -> None:
+    """Camera position and view angle agree with (phi, l) and the heading."""
+    p, t = plan.params, plan.t
+    g_xy, theta, c_xy = plan.target[:, :2], plan.target[:, 2], plan.camera[:, :2]
+    heading, phi, l, va = plan.camera[:, 2], plan.camera[:, 3], plan.camera[:, 4], plan.camera[:, 5]
+    err = np.hypot(*(camera_positions(g_xy, theta, phi, l) - c_xy).T)
+    for k in np.nonzero(err > 1e-6 * max(1.0, p.l_max))[0]:
+        out.append(Violation("consistency", f"camera position is {err[k]:.3g} away from target + (phi, l)", int(k),
+                             float(t[k])))
+    d = g_xy - c_xy
+    va_err = np.abs(wrap_angle(wrap_angle(heading - np.arctan2(d[:, 1], d[:, 0])) - va))
+    for k in np.nonzero(va_err > 1e-6)[0]:
+        out.append(Violation("consistency", "view_angle does not equal heading minus the bearing to the guide",
+                             int(k), float(t[k])))
+
+
+def _waypoint_violations(plan: Plan, out: list) -> None:
+    """The guide passes within ``waypoint_tolerance`` of every waypoint, in order."""
+    p, g_xy = plan.params, plan.target[:, :2]
+    k0 = 0
+    for i, w in enumerate(plan.waypoints):
+        dist = np.hypot(g_xy[k0:, 0] - w[0], g_xy[k0:, 1] - w[1])
+        hit = np.nonzero(dist <= p.waypoint_tolerance + _TOL)[0]
+        if len(hit) == 0:
+            out.append(Violation("waypoints", f"the guide never passes within {p.waypoint_tolerance} of waypoint "
+                                              f"{i} at {w.tolist()} after sample {k0}"))
+            return
+        k0 += int(hit[0])

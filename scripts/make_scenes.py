@@ -23,7 +23,7 @@ import shapely
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from camtrack import Params, Scene, Weights  # noqa: E402
+from camtrack import Scene, Weights  # noqa: E402
 from camtrack.planner import plan_tour  # noqa: E402
 from camtrack.validate import validate_plan  # noqa: E402
 

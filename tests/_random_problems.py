@@ -6,7 +6,7 @@ import numpy as np
 
 from camtrack.params import Params
 from camtrack.scene import Scene
-from camtrack.space import TargetTrajectory
+from camtrack.tracking import TargetTrajectory
 
 SMALL = Params(l_min=4.0, l0=8.0, l_max=16.0, dphi_deg=9.0, phi_range_deg=180.0, v_max=4.0, dt=0.5,
                must_see_width=1.0, camera_radius=0.4)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from camtrack import Scene
-from camtrack.space import TargetTrajectory
+from camtrack.tracking import TargetTrajectory
 
 PAPER_CASES = {
     "b-distance": {"time": 1000, "direction": 0, "distance": 100, "movement": 0},

@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 
 import pytest
-
 from _golden import GOLDEN, cases, compare, fingerprint
 
 WANT = json.loads(GOLDEN.read_text(encoding="utf-8"))

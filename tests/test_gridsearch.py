@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from camtrack.gridsearch import GridPath, GridSearchError, NoPathError, SearchTimeout, astar_grid
+from camtrack.guide.gridsearch import GridPath, GridSearchError, NoPathError, SearchTimeout, astar_grid
 from camtrack.scene.movingai import read_movingai_map
 
 DATA = Path(__file__).parent / "data" / "movingai"

@@ -12,8 +12,7 @@ import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from camtrack.gridsearch import SearchTimeout
-from camtrack.guide import GuideError, GuidePath, plan_guide
+from camtrack.guide import GuideError, GuidePath, SearchTimeout, plan_guide
 from camtrack.params import Params
 from camtrack.scene.model import Scene, SceneError
 

@@ -12,11 +12,9 @@ from hypothesis import strategies as st
 from _random_problems import SMALL, random_problem
 from camtrack.bundled import bundled_scenes
 from camtrack.guide import plan_guide
-from camtrack.legality_table import SliceLegality
 from camtrack.params import Params, Weights
 from camtrack.planner import track
-from camtrack.space import TargetTrajectory, TrackingSpace
-from camtrack.validity import ValidityChecker
+from camtrack.tracking import ExactChecker, SliceLegality, TableChecker, TargetTrajectory, TrackingSpace
 
 WEIGHTS = [Weights(distance=100), Weights(distance=0, direction=100), Weights(distance=0, movement=100)]
 
@@ -36,7 +34,7 @@ def _bundled_trajectory(sid: str, params: Params) -> tuple:
 
 def _assert_table_exact(scene, traj, params, ks) -> None:
     space = TrackingSpace(traj, params)
-    exact = ValidityChecker(scene, space)
+    exact = ExactChecker(scene, space)
     table = SliceLegality(scene, space).codes(ks)
     phi, l = space.slice_configs()
     ref = np.stack([exact.compute(int(k), phi, l) for k in ks])
@@ -63,10 +61,10 @@ def test_table_equals_compute_on_random_scenes(seed, n_obs):
 def test_slice_table_is_lazy_and_exact():
     scene, traj = random_problem(7, n_obstacles=8)
     space = TrackingSpace(traj, SMALL)
-    chk = ValidityChecker(scene, space, mode="table")
+    chk = TableChecker(scene, space, block=8)
     phi, l = space.slice_configs()
     tab = chk.slice_table(5)
-    assert set(chk._tables) <= set(range(5, 5 + 8))
+    assert chk.slices_known() == list(range(5, 5 + 8))  # the block asked for, not all
     np.testing.assert_array_equal(tab, chk.compute(5, phi, l))
     np.testing.assert_array_equal(chk.slice_tables(3, 6)[2], tab)
 

@@ -11,14 +11,12 @@ from hypothesis import strategies as st
 
 from _random_problems import SMALL, random_problem
 from camtrack.bundled import bundled_scene
-from camtrack.cost import CostModel
-from camtrack.optimal import optimal_search
 from camtrack.params import Params, Weights
+from camtrack.scene import Scene
 from camtrack.planner import plan_tour, track
-from camtrack.space import TrackingSpace
-from camtrack.tracking import best_first_search
+from camtrack.tracking import (NEIGHBOUR_OFFSETS, ExactChecker, Reason, TargetTrajectory, TrackingProblem,
+                               best_first_search, optimal_search)
 from camtrack.validate import validate_plan
-from camtrack.validity import MotionChecker, ValidityChecker
 
 WEIGHTS = [Weights(distance=100), Weights(distance=0, direction=100), Weights(distance=0, movement=100),
            Weights(distance=30, direction=20, movement=50)]
@@ -26,13 +24,41 @@ SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[Healt
 
 
 def _searches(scene, traj, params, weights, start=None):
-    space = TrackingSpace(traj, params)
-    checker = ValidityChecker(scene, space, mode="table")
-    motion = MotionChecker(space)
-    cost = CostModel(weights, params, space.n_t)
-    bfp = best_first_search(space, checker, motion, cost, start=start)
-    opt = optimal_search(space, checker, motion, cost, start=start)
-    return space, cost, bfp, opt
+    problem = TrackingProblem.build(scene, traj, params, weights, legality="table")
+    bfp = best_first_search(problem, start=start)
+    opt = optimal_search(problem, start=start)
+    return problem, bfp, opt
+
+
+def _reference_optimum(problem, start=None):
+    """The least plan cost by a plain numpy DP over the same grid (an independent oracle)."""
+    sp, cost, limit = problem.space, problem.cost, problem.motion.limit
+    n_phi, n_l = sp.n_phi, sp.n_l
+    phi_g, l_g = np.meshgrid(sp.phi, sp.l, indexing="ij")
+    legal = [problem.validity.compute(k, phi_g.ravel(), l_g.ravel()).reshape(n_phi, n_l) == Reason.LEGAL
+             for k in range(sp.n_t)]
+    pos = [sp.camera_xy(k, phi_g, l_g) for k in range(sp.n_t)]
+    c = np.where(legal[0], 0.0, np.inf)
+    if start is not None:
+        c = np.full((n_phi, n_l), np.inf)
+        c[sp.nearest_index(*start)] = 0.0
+        pos[0] = np.broadcast_to(sp.camera_xy(0, np.array([start[0]]), np.array([start[1]]))[0], pos[0].shape)
+    for k in range(1, sp.n_t):
+        best = np.full((n_phi, n_l), np.inf)
+        for di, dj in NEIGHBOUR_OFFSETS:
+            src = np.full((n_phi, n_l), np.inf)
+            src_pos = np.zeros((n_phi, n_l, 2))
+            ti = slice(max(di, 0), n_phi + min(di, 0))
+            si = slice(max(-di, 0), n_phi + min(-di, 0))
+            tj = slice(max(dj, 0), n_l + min(dj, 0))
+            sj = slice(max(-dj, 0), n_l + min(-dj, 0))
+            src[ti, tj] = c[si, sj]
+            src_pos[ti, tj] = pos[k - 1][si, sj]
+            disp = np.hypot(*(pos[k] - src_pos).transpose(2, 0, 1))
+            step = cost.step_cost(phi_g, l_g, disp)
+            best = np.minimum(best, np.where(disp <= limit, src + step, np.inf))
+        c = np.where(legal[k], best, np.inf)
+    return float(c.min())
 
 
 def _cost(space, cost, res):
@@ -42,7 +68,7 @@ def _cost(space, cost, res):
 
 def _assert_feasible_path(space, checker_scene, res, motion_limit):
     """Every node legal (exact compute) and every step within the speed bound."""
-    chk = ValidityChecker(checker_scene, space)
+    chk = ExactChecker(checker_scene, space)
     ks = np.arange(len(res.phi))
     assert np.all(chk.compute(ks[1:], res.phi[1:], res.l[1:]) == 0)
     cam = space.camera_xy(ks, res.phi, res.l)
@@ -55,14 +81,15 @@ def _assert_feasible_path(space, checker_scene, res, motion_limit):
 def test_optimal_cost_at_most_bfp(seed, n_obs, w, given_start):
     scene, traj = random_problem(seed, n_obstacles=n_obs)
     start = (0.1, 7.3) if given_start else None
-    space, cost, bfp, opt = _searches(scene, traj, SMALL, w, start)
+    problem, bfp, opt = _searches(scene, traj, SMALL, w, start)
+    space, cost = problem.space, problem.cost
     if bfp.status == "ok":  # optimal is complete over the grid: it finds one too
         assert opt.status == "ok"
     if opt.status == "ok":
         assert len(opt.phi) == traj.n
-        _assert_feasible_path(space, scene, opt, MotionChecker(space).limit)
+        _assert_feasible_path(space, scene, opt, problem.motion.limit)
         c_opt = _cost(space, cost, opt)
-        assert c_opt == pytest.approx(opt.extra["optimal_cost"], rel=1e-9, abs=1e-9)
+        assert c_opt == pytest.approx(_reference_optimum(problem, start), rel=1e-9, abs=1e-9)
         if bfp.status == "ok":
             c_bfp = _cost(space, cost, bfp)
             assert c_opt <= c_bfp + 1e-9 * max(1.0, abs(c_bfp))
@@ -77,7 +104,7 @@ def test_feasible_iff_bfp_when_speed_never_binds(seed, n_obs, w):
     # BFP (visited-on-generation) is complete too: both find a path or neither does.
     params = replace(SMALL, v_max=1000.0)
     scene, traj = random_problem(seed, n_obstacles=n_obs)
-    space, cost, bfp, opt = _searches(scene, traj, params, w)
+    problem, bfp, opt = _searches(scene, traj, params, w)
     assert (bfp.status == "ok") == (opt.status == "ok")
     if opt.status != "ok":
         # Both stop at the same first unreachable slice (the reachable sets are the same).
@@ -86,42 +113,38 @@ def test_feasible_iff_bfp_when_speed_never_binds(seed, n_obs, w):
 
 def test_infeasible_reports_prefix_and_reasons():
     # A wall across the whole workspace hides the target from every configuration.
-    from camtrack.scene import Scene
-    from camtrack.space import TargetTrajectory
-
     scene = Scene.from_dict({"name": "wall", "bounds": [0, 0, 60, 60], "obstacles": [
         {"id": "w", "polygon": [[0, 40], [60, 40], [60, 41], [0, 41]], "blocks": "view"}]})
     n = 40
     xy = np.column_stack([np.full(n, 30.0), np.linspace(20, 48, n)])  # walks through the view-only wall
     traj = TargetTrajectory(0.5 * np.arange(n), xy, np.full(n, np.pi / 2))
-    space, cost, bfp, opt = _searches(scene, traj, SMALL, Weights())
+    problem, bfp, opt = _searches(scene, traj, SMALL, Weights())
     assert opt.status == "infeasible" and bfp.status == "infeasible"
     f = opt.failure
     assert 0 < f.time_index < n and len(opt.phi) == f.time_index
     assert f.reasons["occlusion"] > 0 and "time step" in f.message
-    _assert_feasible_path(space, scene, opt, MotionChecker(space).limit)
+    _assert_feasible_path(problem.space, scene, opt, problem.motion.limit)
 
 
 def test_timeout_and_progress():
     scene, traj = random_problem(3, n_obstacles=0, n_steps=80)
-    space = TrackingSpace(traj, SMALL)
-    chk = ValidityChecker(scene, space, mode="table")
-    res = optimal_search(space, chk, MotionChecker(space), CostModel(Weights(), SMALL, space.n_t), deadline=0.0)
+    problem = TrackingProblem.build(scene, traj, SMALL, Weights(), legality="table")
+    res = optimal_search(problem, deadline=0.0)
     assert res.status == "timeout" and res.failure is not None
     seen = []
-    res = optimal_search(space, chk, MotionChecker(space), CostModel(Weights(), SMALL, space.n_t), progress=seen.append)
+    res = optimal_search(problem, progress=seen.append)
     assert res.status == "ok" and seen and seen[-1] == 1.0 and all(0 <= x <= 1 for x in seen)
 
 
 def test_rejects_bad_input():
     scene, traj = random_problem(1)
-    space = TrackingSpace(traj, SMALL)
-    chk = ValidityChecker(scene, space)
-    args = (space, chk, MotionChecker(space), CostModel(Weights(), SMALL, space.n_t))
+    problem = TrackingProblem.build(scene, traj, SMALL, Weights())
     with pytest.raises(ValueError):
-        optimal_search(*args, start=(float("nan"), 8.0))
+        optimal_search(problem, start=(float("nan"), 8.0))
     with pytest.raises(ValueError):
-        optimal_search(*args, block=0)
+        optimal_search(problem, block=0)
+    with pytest.raises(TypeError):
+        optimal_search(problem.space)
 
 
 @pytest.mark.parametrize("sid", ["paper-fig3", "paper-fig4"])
@@ -146,7 +169,8 @@ def test_ok_plans_pass_exact_validator_on_random_problems(seed, n_obs, planner):
     res, camera, stats = track(scene, traj, weights=Weights(distance=50, movement=50), params=SMALL, planner=planner)
     if res.status == "ok":
         ks = np.arange(len(res.phi))
-        _assert_feasible_path(TrackingSpace(traj, SMALL), scene, res, MotionChecker(TrackingSpace(traj, SMALL)).limit)
+        problem = TrackingProblem.build(scene, traj, SMALL, Weights())
+        _assert_feasible_path(problem.space, scene, res, problem.motion.limit)
         assert np.all(np.abs(camera[:, 5]) <= SMALL.fov_half_angle + 1e-9)
         assert len(ks) == traj.n
 
@@ -157,5 +181,5 @@ def test_feasible_iff_bfp(seed, n_obs, w):
     # BFP keeps every legal start in OPEN and does not mark speed-only rejections visited,
     # so it is complete over the grid, like the DP: both find a path or neither does.
     scene, traj = random_problem(seed, n_obstacles=n_obs)
-    _, _, bfp, opt = _searches(scene, traj, SMALL, w)
+    _, bfp, opt = _searches(scene, traj, SMALL, w)
     assert (bfp.status == "ok") == (opt.status == "ok")

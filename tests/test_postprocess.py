@@ -9,12 +9,8 @@ import numpy as np
 from hypothesis import given, settings, strategies as st
 
 from camtrack import Params, Weights
-from camtrack.cost import CostModel
 from camtrack.geometry import wrap_angle
-from camtrack.postprocess import smooth_path, view_angles
-from camtrack.space import TrackingSpace
-from camtrack.tracking import best_first_search
-from camtrack.validity import MotionChecker, Reason, ValidityChecker
+from camtrack.tracking import Reason, TrackingProblem, best_first_search, smooth_path, view_angles
 
 from helpers import box, scene, straight_trajectory
 
@@ -29,24 +25,22 @@ def _problem(seed: int):
         obs.append(box(f"b{i}", x, y, x + rng.uniform(2, 6), y + rng.uniform(2, 6), ["both", "view", "motion"][i % 3]))
     sc = scene(obs)
     traj = straight_trajectory(100, start=(30.0, 64.0), heading=0.0)
-    p = Params()
-    sp = TrackingSpace(traj, p)
-    return sc, sp, p
+    return sc, traj, Params()
 
 
 @settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 10_000), wd=st.sampled_from([0, 100]), wl=st.sampled_from([0, 100]),
        wm=st.sampled_from([0, 100]))
 def test_smoothing_never_raises_cost_and_keeps_every_sample_legal(seed, wd, wl, wm):
-    sc, sp, p = _problem(seed)
-    chk, mot = ValidityChecker(sc, sp), MotionChecker(sp)
-    cost = CostModel(Weights(1000, wd, wl, wm), p, sp.n_t)
-    res = best_first_search(sp, chk, mot, cost)
+    sc, traj, p = _problem(seed)
+    problem = TrackingProblem.build(sc, traj, p, Weights(1000, wd, wl, wm))
+    sp, chk, mot, cost = problem.space, problem.validity, problem.motion, problem.cost
+    res = best_first_search(problem)
     if res.status != "ok":
         return
     ks = np.arange(sp.n_t)
     before = cost.path_cost(res.phi, res.l, sp.camera_xy(ks, res.phi, res.l))
-    phi, l, _ = smooth_path(sp, chk, mot, cost, res.phi, res.l)
+    phi, l, _ = smooth_path(problem, res.phi, res.l)
     cam = sp.camera_xy(ks, phi, l)
     assert cost.path_cost(phi, l, cam) <= before + 1e-9
     assert np.all(chk.compute(ks, phi, l) == Reason.LEGAL)
@@ -58,14 +52,13 @@ def test_smoothing_straightens_a_zigzag_when_it_pays():
     sc = scene([])
     traj = straight_trajectory(40, start=(40.0, 64.0))
     p = Params()
-    sp = TrackingSpace(traj, p)
-    chk, mot = ValidityChecker(sc, sp), MotionChecker(sp)
-    cost = CostModel(Weights(1000, 0, 0, 100), p, sp.n_t)
+    problem = TrackingProblem.build(sc, traj, p, Weights(1000, 0, 0, 100))
+    sp, cost = problem.space, problem.cost
     phi = np.where(np.arange(40) % 2 == 0, 0.0, p.dphi)  # jitter: costs movement every step
     l = np.full(40, 20.0)
     ks = np.arange(40)
     before = cost.path_cost(phi, l, sp.camera_xy(ks, phi, l))
-    phi2, l2, replaced = smooth_path(sp, chk, mot, cost, phi, l)
+    phi2, l2, replaced = smooth_path(problem, phi, l)
     after = cost.path_cost(phi2, l2, sp.camera_xy(ks, phi2, l2))
     assert replaced > 0 and after < 0.7 * before
 

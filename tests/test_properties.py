@@ -7,10 +7,10 @@ import numpy as np
 from hypothesis import HealthCheck, event, given, settings, strategies as st
 
 from camtrack import Params, Scene, SceneError, Weights
+from camtrack.guide import plan_guide
 from camtrack.planner import plan_tour
-from camtrack.space import TargetTrajectory, TrackingSpace
+from camtrack.tracking import ExactChecker, MotionChecker, Reason, TargetTrajectory, TrackingSpace
 from camtrack.validate import validate_plan
-from camtrack.validity import MotionChecker, Reason, ValidityChecker
 
 
 @st.composite
@@ -37,7 +37,7 @@ def _reachable_slices(scene: Scene, plan, params: Params) -> int:
     plan_t = plan["t"]
     traj = TargetTrajectory(plan_t, plan["xy"], plan["theta"])
     sp = TrackingSpace(traj, params)
-    chk, mot = ValidityChecker(scene, sp), MotionChecker(sp)
+    chk, mot = ExactChecker(scene, sp), MotionChecker(sp)
     phi, l = sp.slice_configs()
     reach = chk.compute(0, phi, l) == Reason.LEGAL
     for k in range(1, len(plan_t)):
@@ -88,8 +88,6 @@ def test_random_plans_are_valid_or_correctly_infeasible(problem):
     assert f is not None and f.message
     assert plan.n == f.time_index  # the longest feasible prefix ends right before the failing step
     assert set(f.reasons) == {"collision", "occlusion", "speed", "bounds"}
-    from camtrack.guide import plan_guide
-
     g = plan_guide(scene, np.asarray(wps), params)
     assert abs(f.t - g.t[f.time_index]) < 1e-9
     # completeness: no configuration of the failing slice is reachable at all

@@ -2,24 +2,36 @@
 
 from __future__ import annotations
 
+import heapq
 import math
 
 import numpy as np
-import pytest
+from helpers import box, scene, straight_trajectory
 
 from camtrack import Params, Weights
-from camtrack.cost import CostModel
 from camtrack.bundled import bundled_scene
+from camtrack.kernels.bfp import queue_key
 from camtrack.planner import plan_tour
-from camtrack.space import NEIGHBOUR_OFFSETS, TrackingSpace
-from camtrack.tracking import SingleQueue, TwoLevelQueue, best_first_search
-from camtrack.validity import MotionChecker, Reason, ValidityChecker
+from camtrack.tracking import NEIGHBOUR_OFFSETS, CostModel, Reason, TrackingProblem, TrackingSpace, best_first_search
 
-from helpers import box, scene, straight_trajectory
+
+class _Open:
+    """OPEN as the compiled search keeps it: a heap on queue_key plus a tie-breaking counter."""
+
+    def __init__(self, two_level: bool) -> None:
+        self.two_level, self.heap, self.count = two_level, [], 0
+
+    def push(self, k: int, f: float, node: int) -> None:
+        self.count += 1
+        heapq.heappush(self.heap, (*queue_key(self.two_level, k, f), self.count, node, k, f))
+
+    def pop(self) -> tuple[int, float, int]:
+        *_, node, k, f = heapq.heappop(self.heap)
+        return k, f, node
 
 
 def test_two_level_queue_takes_cheapest_of_deepest_bucket():
-    q = TwoLevelQueue(5)
+    q = _Open(two_level=True)
     q.push(0, 0.5, 1)
     q.push(2, 9.0, 2)
     q.push(2, 3.0, 3)
@@ -30,20 +42,19 @@ def test_two_level_queue_takes_cheapest_of_deepest_bucket():
     q.push(4, 7.0, 5)
     assert q.pop() == (4, 7.0, 5)
     assert q.pop() == (0, 0.5, 1)
-    assert len(q) == 0
-    with pytest.raises(IndexError):
-        q.pop()
+    assert not q.heap
 
 
 def test_queues_break_ties_in_insertion_order():
-    for q in (TwoLevelQueue(2), SingleQueue()):
+    for two_level in (True, False):
+        q = _Open(two_level)
         for node in (10, 11, 12):
             q.push(1, 1.0, node)
         assert [q.pop()[2] for _ in range(3)] == [10, 11, 12]
 
 
 def test_single_queue_orders_on_full_cost_across_slices():
-    q = SingleQueue()
+    q = _Open(two_level=False)
     q.push(3, 5.0, 1)
     q.push(1, 2.0, 2)
     assert q.pop() == (1, 2.0, 2)
@@ -90,17 +101,17 @@ def test_cost_normalisations():
     assert math.isclose(cm.path_cost(phi, l, cam), 2 * 1 + 4 * 1 + 3 * 1)
 
 
-def _setup(sc, traj, **kw):
+def _setup(sc, traj, weights=Weights(), **kw):
     p = Params(**kw)
-    sp = TrackingSpace(traj, p)
-    return sp, ValidityChecker(sc, sp), MotionChecker(sp), p
+    problem = TrackingProblem.build(sc, traj, p, weights)
+    return problem.space, problem, problem.validity, p
 
 
 def test_bfp_open_field_stays_at_preferred_configuration():
     sc = scene([])
     traj = straight_trajectory(60, start=(70.0, 64.0))
-    sp, chk, mot, p = _setup(sc, traj)
-    res = best_first_search(sp, chk, mot, CostModel(Weights(1000, 10, 100, 0), p, sp.n_t))
+    sp, problem, chk, p = _setup(sc, traj, Weights(1000, 10, 100, 0))
+    res = best_first_search(problem)
     assert res.status == "ok" and len(res.phi) == sp.n_t
     # cheapest start: phi closest to 0 and l closest to l0; nothing forces it to move
     assert abs(res.phi[0]) < 1e-12 and abs(res.l[0] - 20.0) <= (sp.l[1] - sp.l[0]) / 2 + 1e-9
@@ -111,8 +122,8 @@ def test_bfp_open_field_stays_at_preferred_configuration():
 def test_bfp_path_moves_one_grid_step_per_slice_and_respects_speed():
     sc = scene([box("w", 40, 40, 44, 60), box("v", 60, 70, 64, 90, "view")])
     traj = straight_trajectory(120, start=(50.0, 64.0))
-    sp, chk, mot, p = _setup(sc, traj)
-    res = best_first_search(sp, chk, mot, CostModel(Weights(), p, sp.n_t))
+    sp, problem, chk, p = _setup(sc, traj)
+    res = best_first_search(problem)
     assert res.status == "ok"
     di = np.abs(np.diff(np.round((res.phi - sp.phi[0]) / p.dphi)))
     dj = np.abs(np.diff(np.round((res.l - sp.l[0]) / (sp.l[1] - sp.l[0]))))
@@ -128,8 +139,8 @@ def test_speed_is_checked_in_the_world_frame():
     # the camera by the guide's own step, which the explicit check must reject.
     sc = scene([], bounds=(0, 0, 1000, 200))
     traj = straight_trajectory(80, start=(80.0, 100.0), speed=8.0)
-    sp, chk, mot, p = _setup(sc, traj)
-    res = best_first_search(sp, chk, mot, CostModel(Weights(), p, sp.n_t))
+    sp, problem, chk, p = _setup(sc, traj)
+    res = best_first_search(problem)
     assert res.status == "infeasible"
     r = res.failure.reasons
     assert r["speed"] > 0 and r["collision"] == 0 and r["occlusion"] == 0
@@ -140,17 +151,17 @@ def test_speed_is_checked_in_the_world_frame():
 def test_given_start_is_used_exactly_even_off_grid():
     sc = scene([])
     traj = straight_trajectory(30, start=(60.0, 64.0))
-    sp, chk, mot, p = _setup(sc, traj)
+    sp, problem, chk, p = _setup(sc, traj)
     start = (math.radians(1.234), 21.7)
-    res = best_first_search(sp, chk, mot, CostModel(Weights(), p, sp.n_t), start=start)
+    res = best_first_search(problem, start=start)
     assert res.status == "ok" and res.phi[0] == start[0] and res.l[0] == start[1]
 
 
 def test_illegal_start_fails_at_step_zero_with_reason():
     sc = scene([box("w", 0, 50, 30, 80)])
     traj = straight_trajectory(10, start=(50.0, 64.0))
-    sp, chk, mot, p = _setup(sc, traj)
-    res = best_first_search(sp, chk, mot, CostModel(Weights(), p, sp.n_t), start=(0.0, 30.0))
+    sp, problem, chk, p = _setup(sc, traj)
+    res = best_first_search(problem, start=(0.0, 30.0))
     assert res.status == "infeasible" and res.failure.time_index == 0
     assert res.failure.reasons["collision"] == 1 and len(res.phi) == 0
 
@@ -161,8 +172,8 @@ def test_trapped_camera_reports_where_and_why():
              "holes": [[[76, 60], [84, 60], [84, 68], [76, 68]]], "blocks": "view"}
     sc = scene([booth])
     traj = straight_trajectory(120, start=(30.0, 64.0))
-    sp, chk, mot, p = _setup(sc, traj)
-    res = best_first_search(sp, chk, mot, CostModel(Weights(), p, sp.n_t))
+    sp, problem, chk, p = _setup(sc, traj)
+    res = best_first_search(problem)
     assert res.status == "infeasible"
     f = res.failure
     assert 0 < f.time_index < sp.n_t and len(res.phi) == f.time_index
@@ -197,6 +208,6 @@ def test_time_weight_orders_only_the_single_queue():
 def test_deadline_stops_the_search_with_timeout():
     sc = scene([])
     traj = straight_trajectory(2000, start=(10.0, 64.0), speed=0.05)
-    sp, chk, mot, p = _setup(sc, traj)
-    res = best_first_search(sp, chk, mot, CostModel(Weights(), p, sp.n_t), deadline=0.0)
+    sp, problem, chk, p = _setup(sc, traj)
+    res = best_first_search(problem, deadline=0.0)
     assert res.status == "timeout" and res.failure is not None and len(res.phi) < sp.n_t

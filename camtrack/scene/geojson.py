@@ -68,13 +68,24 @@ WRLD obstacles are repaired (``make_valid``) and split into valid polygons, ids
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import shapely
 
-from camtrack.scene.model import (BLOCKS, DEFAULT_LIMITS, Obstacle, Scene, SceneError, SceneLimits, _finite_points,
-                                  _open_ring, count_points)
+from camtrack.scene.model import (
+    BLOCKS,
+    DEFAULT_LIMITS,
+    Obstacle,
+    Scene,
+    SceneError,
+    SceneLimits,
+    Tour,
+    count_points,
+    finite_points,
+    open_ring,
+)
 from camtrack.scene.raster import polygon_obstacles
 
 __all__ = ["EARTH_RADIUS_M", "geojson_to_scene", "project_lonlat", "scene_to_geojson"]
@@ -168,8 +179,8 @@ def _rings(raw: Any, where: str) -> list[np.ndarray]:
             if not isinstance(pos, (list, tuple)) or len(pos) < 2:
                 raise SceneError(f"{where}[{r}][{k}]", f"expected a position [x, y], got {pos!r}")
             pts.append(pos[:2])
-        arr = _finite_points(pts, f"{where}[{r}]", min_points=0)
-        rings.append(_open_ring(arr))
+        arr = finite_points(pts, f"{where}[{r}]", min_points=0)
+        rings.append(open_ring(arr))
     return rings
 
 
@@ -313,92 +324,105 @@ def geojson_to_scene(
                                        limits.max_vertices), where="features")
     planar = _is_planar(doc)
     features = _read_features(doc)
-    bbox = _bbox(doc)
+    frame = _Frame.fit(features, _bbox(doc), planar, margin)
+    obstacles = _unique_ids(_obstacles(features, frame, outside_blocks, wall_thickness))
+    tour = _tour(doc, frame)
+    units, description, extra = doc.get("units", "m"), doc.get("description", ""), doc.get("extra", {})
+    for key, v, typ, what in (("units", units, str, "a string"), ("description", description, str, "a string"),
+                              ("extra", extra, dict, "an object")):
+        if not isinstance(v, typ):
+            raise SceneError(key, f"must be {what}")
+    scene = Scene(name, frame.bounds, tuple(obstacles), tour, units if planar else "m", description, dict(extra))
+    scene.validate(limits=limits)
+    return scene
 
-    # ---- coordinates -> scene frame
-    all_pts = [ring for f in features for poly in f.polygons for ring in poly if len(ring)]
-    if not planar:
-        _check_lonlat(features)
-        if bbox is not None and (abs(bbox[0]) > 180 or abs(bbox[2]) > 180 or abs(bbox[1]) > 90 or abs(bbox[3]) > 90):
-            raise SceneError("bbox", f"{list(bbox)} outside [-180, 180] x [-90, 90]")
-    if all_pts:
-        stacked = np.vstack(all_pts)
-        ext_lo, ext_hi = stacked.min(axis=0), stacked.max(axis=0)
-    elif bbox is not None:
-        ext_lo, ext_hi = np.array(bbox[:2]), np.array(bbox[2:])
-    else:
-        raise SceneError("features", "no Polygon or MultiPolygon feature and no bbox: the workspace is undefined")
 
-    if planar:
+@dataclass(frozen=True)
+class _Frame:
+    """Document coordinates to the scene's: planar as they are, or CRS84 projected about
+    (lon0, lat0) and shifted so the bounds start at (0, 0)."""
 
-        def to_scene(p: np.ndarray) -> np.ndarray:
+    planar: bool
+    bounds: tuple[float, float, float, float]
+    lon0: float = 0.0
+    lat0: float = 0.0
+    shift: tuple[float, float] = (0.0, 0.0)
+
+    def __call__(self, p: np.ndarray) -> np.ndarray:
+        if self.planar:
             return p
+        return project_lonlat(p, self.lon0, self.lat0) + np.asarray(self.shift)
 
-        if bbox is not None:
-            bounds = bbox
+    @classmethod
+    def fit(cls, features: list[_Feature], bbox: tuple[float, float, float, float] | None, planar: bool,
+            margin: float) -> _Frame:
+        """The frame and the bounds: the ``bbox``, else the features' extent grown by ``margin``."""
+        all_pts = [ring for f in features for poly in f.polygons for ring in poly if len(ring)]
+        if not planar:
+            _check_lonlat(features)
+            if bbox is not None and (abs(bbox[0]) > 180 or abs(bbox[2]) > 180 or abs(bbox[1]) > 90 or abs(bbox[3]) > 90):
+                raise SceneError("bbox", f"{list(bbox)} outside [-180, 180] x [-90, 90]")
+        if all_pts:
+            stacked = np.vstack(all_pts)
+            ext_lo, ext_hi = stacked.min(axis=0), stacked.max(axis=0)
+        elif bbox is not None:
+            ext_lo, ext_hi = np.array(bbox[:2]), np.array(bbox[2:])
         else:
-            bounds = (ext_lo[0] - margin, ext_lo[1] - margin, ext_hi[0] + margin, ext_hi[1] + margin)
-    else:
-        lon0, lat0 = (ext_lo + ext_hi) / 2.0
-        if bbox is not None:
-            corners = project_lonlat(np.array([bbox[:2], bbox[2:]]), lon0, lat0)
-            shift = -corners[0]
-            size = corners[1] - corners[0]
+            raise SceneError("features", "no Polygon or MultiPolygon feature and no bbox: the workspace is undefined")
+        if planar:
+            bounds = bbox if bbox is not None else (ext_lo[0] - margin, ext_lo[1] - margin, ext_hi[0] + margin,
+                                                    ext_hi[1] + margin)
+            frame = cls(True, tuple(float(v) for v in bounds))
         else:
-            corners = project_lonlat(np.array([ext_lo, ext_hi]), lon0, lat0)
-            shift = margin - corners[0]
-            size = corners[1] - corners[0] + 2 * margin
+            lon0, lat0 = (ext_lo + ext_hi) / 2.0
+            if bbox is not None:
+                corners = project_lonlat(np.array([bbox[:2], bbox[2:]]), lon0, lat0)
+                shift, size = -corners[0], corners[1] - corners[0]
+            else:
+                corners = project_lonlat(np.array([ext_lo, ext_hi]), lon0, lat0)
+                shift, size = margin - corners[0], corners[1] - corners[0] + 2 * margin
+            frame = cls(False, (0.0, 0.0, float(size[0]), float(size[1])), float(lon0), float(lat0),
+                        (float(shift[0]), float(shift[1])))
+        b = frame.bounds
+        if not (b[2] > b[0] and b[3] > b[1]):
+            raise SceneError("bbox", f"empty workspace {list(b)}: give a bbox or a positive margin")
+        return frame
 
-        def to_scene(p: np.ndarray) -> np.ndarray:
-            return project_lonlat(p, lon0, lat0) + shift
 
-        bounds = (0.0, 0.0, float(size[0]), float(size[1]))
-    bounds = tuple(float(v) for v in bounds)
-    if not (bounds[2] > bounds[0] and bounds[3] > bounds[1]):
-        raise SceneError("bbox", f"empty workspace {list(bounds)}: give a bbox or a positive margin")
-
-    # ---- features -> obstacles
+def _obstacles(features: list[_Feature], frame: _Frame, outside_blocks: str | None,
+               wall_thickness: float) -> list[Obstacle]:
+    """Features to obstacles: camtrack's dialect as given, WRLD's by type."""
     explicit: list[Obstacle] = []
     wrld: dict[str, list[tuple[_Feature, shapely.Geometry]]] = {}
     for f in features:
-        polys = [[to_scene(r) for r in poly] for poly in f.polygons]
+        polys = [[frame(r) for r in poly] for poly in f.polygons]
         if "blocks" in f.props or not isinstance(f.props.get("type"), str):
             explicit += _camtrack_obstacles(f, polys)
-        else:
-            geoms = []
-            for poly in polys:
-                if len(poly[0]) < 3:
-                    continue
-                g = shapely.Polygon(poly[0], [h for h in poly[1:] if len(h) >= 3])
-                geoms.append(g if g.is_valid else shapely.make_valid(g))
-            if geoms:
-                wrld.setdefault(f.props["type"], []).append((f, shapely.union_all(geoms)))
-    obstacles = explicit + _wrld_obstacles(wrld, bounds, outside_blocks, wall_thickness)
-    obstacles = _unique_ids(obstacles)
+            continue
+        geoms = []
+        for poly in polys:
+            if len(poly[0]) < 3:
+                continue
+            g = shapely.Polygon(poly[0], [h for h in poly[1:] if len(h) >= 3])
+            geoms.append(g if g.is_valid else shapely.make_valid(g))
+        if geoms:
+            wrld.setdefault(f.props["type"], []).append((f, shapely.union_all(geoms)))
+    return explicit + _wrld_obstacles(wrld, frame.bounds, outside_blocks, wall_thickness)
 
-    tour = None
-    if doc.get("tour") is not None:
-        t = doc["tour"]
-        if not isinstance(t, dict):
-            raise SceneError("tour", "must be an object with 'waypoints'")
-        raw = t.get("waypoints", [])
-        if isinstance(raw, list):
-            raw = [p[:2] if isinstance(p, (list, tuple)) else p for p in raw]
-        wps = to_scene(_finite_points(raw, "tour.waypoints", min_points=2))
-        # the model parses the rest of the tour (heading, parameter overrides)
-        tour = Scene.from_dict({"bounds": list(bounds), "tour": {**t, "waypoints": wps.tolist()}}).tour
-    units = doc.get("units", "m")
-    description = doc.get("description", "")
-    extra = doc.get("extra", {})
-    if not isinstance(units, str):
-        raise SceneError("units", "must be a string")
-    if not isinstance(description, str):
-        raise SceneError("description", "must be a string")
-    if not isinstance(extra, dict):
-        raise SceneError("extra", "must be an object")
-    scene = Scene(name, bounds, tuple(obstacles), tour, units if planar else "m", description, dict(extra))
-    scene.validate(limits=limits)
-    return scene
+
+def _tour(doc: dict, frame: _Frame) -> Tour | None:
+    """The document's ``tour`` member in the scene's frame."""
+    if doc.get("tour") is None:
+        return None
+    t = doc["tour"]
+    if not isinstance(t, dict):
+        raise SceneError("tour", "must be an object with 'waypoints'")
+    raw = t.get("waypoints", [])
+    if isinstance(raw, list):
+        raw = [p[:2] if isinstance(p, (list, tuple)) else p for p in raw]
+    wps = frame(finite_points(raw, "tour.waypoints", min_points=2))
+    # the model parses the rest of the tour (heading, parameter overrides)
+    return Scene.from_dict({"bounds": list(frame.bounds), "tour": {**t, "waypoints": wps.tolist()}}).tour
 
 
 def _camtrack_obstacles(f: _Feature, polys: list[list[np.ndarray]]) -> list[Obstacle]:

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from camtrack.scene.model import DEFAULT_LIMITS, Scene, SceneError, SceneLimits, _finite_points, _open_ring
+from camtrack.scene.model import DEFAULT_LIMITS, Scene, SceneError, SceneLimits, finite_points, open_ring
 from camtrack.scene.raster import polygon_obstacles
 
 __all__ = ["houseexpo_to_scene"]
@@ -68,7 +68,7 @@ def houseexpo_to_scene(doc: dict, *, name: str | None = None, margin: float = 0.
     limits = limits or DEFAULT_LIMITS
     if isinstance(doc["verts"], list):
         limits.check(vertices=len(doc["verts"]), where="verts")
-    ring = _open_ring(_finite_points(doc["verts"], "verts", min_points=3))
+    ring = open_ring(finite_points(doc["verts"], "verts", min_points=3))
     n_distinct = len(np.unique(ring, axis=0))
     if n_distinct < 3:
         raise SceneError("verts", f"the free-space ring needs at least 3 distinct vertices, has {n_distinct}")

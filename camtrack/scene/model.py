@@ -18,7 +18,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import shapely
@@ -27,6 +27,9 @@ from camtrack.errors import ParamsError, SceneError
 from camtrack.params import Params
 from camtrack.scene.waypoints import check_waypoints
 
+if TYPE_CHECKING:
+    from camtrack.kernels.edges import EdgeGrid
+
 __all__ = [
     "BLOCKS",
     "MAX_OBSTACLES",
@@ -34,6 +37,8 @@ __all__ = [
     "SCENE_SCHEMA",
     "SceneLimits",
     "count_points",
+    "finite_points",
+    "open_ring",
     "Obstacle",
     "Scene",
     "SceneError",
@@ -41,6 +46,7 @@ __all__ = [
 ]
 
 SCENE_SCHEMA = "camtrack.scene/1"
+_KINDS = ("motion", "view", "any")
 _CORE_KEYS = frozenset({"schema", "name", "units", "bounds", "obstacles", "tour", "description"})
 BLOCKS = ("both", "motion", "view")
 MAX_VERTICES = 500_000
@@ -111,7 +117,7 @@ def _raw_vertex_count(raw_obs: list, limit: int) -> int:
     return n
 
 
-def _finite_points(raw: Any, where: str, *, min_points: int) -> np.ndarray:
+def finite_points(raw: Any, where: str, *, min_points: int) -> np.ndarray:
     """Parse a list of [x, y] pairs into a float (n, 2) array, checking every number."""
     if not isinstance(raw, (list, tuple, np.ndarray)):
         raise SceneError(where, f"expected a list of [x, y] points, got {type(raw).__name__}")
@@ -133,7 +139,7 @@ def _finite_points(raw: Any, where: str, *, min_points: int) -> np.ndarray:
     return arr
 
 
-def _open_ring(ring: np.ndarray) -> np.ndarray:
+def open_ring(ring: np.ndarray) -> np.ndarray:
     """Drop a closing vertex equal to the first one."""
     if len(ring) > 1 and np.array_equal(ring[0], ring[-1]):
         return ring[:-1]
@@ -301,6 +307,25 @@ class Scene:
         """Union of all obstacles, prepared (per thread)."""
         return self._prepared("any", self.obstacles)
 
+    @cached_property
+    def _edge_grids(self) -> dict[str, Any]:
+        return {}
+
+    def edge_grid(self, kind: str) -> EdgeGrid:
+        """The edges of the ``kind`` obstacles ("motion", "view" or "any"), bucketed for the
+        compiled legality kernels; built once per scene (thread-safe: racing threads may
+        build it twice, one result is kept)."""
+        if kind not in _KINDS:
+            raise ValueError(f"unknown obstacle kind {kind!r}; use one of {', '.join(_KINDS)}")
+        grid = self._edge_grids.get(kind)
+        if grid is None:
+            from camtrack.kernels.edges import EdgeGrid as Grid  # numba loads only once something plans
+
+            obstacles = {"motion": self.motion_obstacles, "view": self.view_obstacles, "any": self.obstacles}[kind]
+            geometry = self._prepared(kind, obstacles) if obstacles else None
+            grid = self._edge_grids.setdefault(kind, Grid.build(geometry, self.bounds))
+        return grid
+
     # ------------------------------------------------------------------ documents
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {k: v for k, v in self.extra.items() if k not in _CORE_KEYS}
@@ -374,12 +399,12 @@ class Scene:
             where = f"obstacles[{i}] (id {oid!r})"
             if "polygon" not in o:
                 raise SceneError(f"{where}.polygon", "missing")
-            shell = _open_ring(_finite_points(o["polygon"], f"{where}.polygon", min_points=0))
+            shell = open_ring(finite_points(o["polygon"], f"{where}.polygon", min_points=0))
             holes_raw = o.get("holes", []) or []
             if not isinstance(holes_raw, list):
                 raise SceneError(f"{where}.holes", "must be a list of rings")
             holes = tuple(
-                _open_ring(_finite_points(h, f"{where}.holes[{j}]", min_points=0))
+                open_ring(finite_points(h, f"{where}.holes[{j}]", min_points=0))
                 for j, h in enumerate(holes_raw)
             )
             blocks = o.get("blocks", "both")
@@ -397,7 +422,7 @@ class Scene:
             t = doc["tour"]
             if not isinstance(t, dict):
                 raise SceneError("tour", "must be an object with 'waypoints'")
-            wps = _finite_points(t.get("waypoints", []), "tour.waypoints", min_points=2)
+            wps = finite_points(t.get("waypoints", []), "tour.waypoints", min_points=2)
             hd = t.get("heading_deg")
             if hd is not None and (isinstance(hd, bool) or not isinstance(hd, (int, float)) or not math.isfinite(hd)):
                 raise SceneError("tour.heading_deg", f"must be a finite number, got {hd!r}")

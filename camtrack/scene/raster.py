@@ -121,19 +121,7 @@ def occupancy_to_obstacles(
     SceneError
         For a raster that is not 2-D, a bad resolution/origin or an unknown ``blocks``.
     """
-    arr = np.asarray(blocked)
-    if arr.ndim != 2:
-        raise SceneError("raster", f"expected a 2-D (H, W) array, got shape {arr.shape}")
-    if arr.dtype != bool:
-        raise SceneError("raster", f"expected a boolean array, got dtype {arr.dtype}")
-    if isinstance(resolution, bool) or not isinstance(resolution, (int, float, np.floating, np.integer)):
-        raise SceneError("raster.resolution", f"expected a number, got {resolution!r}")
-    if not (math.isfinite(resolution) and resolution > 0):
-        raise SceneError("raster.resolution", f"must be a finite number > 0, got {resolution!r}")
-    if len(origin) != 2 or not all(math.isfinite(float(v)) for v in origin):
-        raise SceneError("raster.origin", f"must be two finite numbers, got {origin!r}")
-    if blocks not in BLOCKS:
-        raise SceneError("raster.blocks", f"unknown value {blocks!r}; use one of {', '.join(BLOCKS)}")
+    arr = _checked_raster(blocked, origin, resolution, blocks)
     h, w = arr.shape
     if h == 0 or w == 0 or not arr.any():
         return []
@@ -173,6 +161,24 @@ def occupancy_to_obstacles(
             continue
         out.append(ob)
     return out
+
+
+def _checked_raster(blocked: np.ndarray, origin: tuple[float, float], resolution: float, blocks: str) -> np.ndarray:
+    """The raster as an array, after checking :func:`occupancy_to_obstacles`' arguments."""
+    arr = np.asarray(blocked)
+    if arr.ndim != 2:
+        raise SceneError("raster", f"expected a 2-D (H, W) array, got shape {arr.shape}")
+    if arr.dtype != bool:
+        raise SceneError("raster", f"expected a boolean array, got dtype {arr.dtype}")
+    if isinstance(resolution, bool) or not isinstance(resolution, (int, float, np.floating, np.integer)):
+        raise SceneError("raster.resolution", f"expected a number, got {resolution!r}")
+    if not (math.isfinite(resolution) and resolution > 0):
+        raise SceneError("raster.resolution", f"must be a finite number > 0, got {resolution!r}")
+    if len(origin) != 2 or not all(math.isfinite(float(v)) for v in origin):
+        raise SceneError("raster.origin", f"must be two finite numbers, got {origin!r}")
+    if blocks not in BLOCKS:
+        raise SceneError("raster.blocks", f"unknown value {blocks!r}; use one of {', '.join(BLOCKS)}")
+    return arr
 
 
 def _to_world(ring: np.ndarray, x0: float, y0: float, res: float) -> np.ndarray:

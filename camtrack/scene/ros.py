@@ -19,11 +19,13 @@ from __future__ import annotations
 
 import io
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
+from PIL import Image, UnidentifiedImageError
 
 from camtrack.scene.model import DEFAULT_LIMITS, Scene, SceneError, SceneLimits
 from camtrack.scene.raster import occupancy_to_obstacles, raster_bounds
@@ -122,10 +124,6 @@ def _read_image(data: bytes, *, where: str) -> tuple[np.ndarray, np.ndarray | No
     """Decode a map image: ``(grey (H, W) float 0..255, alpha (H, W) uint8 or None)``."""
     if data[:2] in (b"P5", b"P2"):
         return read_pgm(data, where=where).astype(np.float64), None
-    import warnings
-
-    from PIL import Image, UnidentifiedImageError
-
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)

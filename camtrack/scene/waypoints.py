@@ -10,21 +10,22 @@ a curtain could never be seen): a waypoint is usable by a guide of radius ``r`` 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from collections.abc import Sequence
+from typing import Any, Protocol
 
 import numpy as np
 import shapely
 
-from camtrack.errors import SceneError
+from camtrack.errors import SceneError, fmt_point
 
-if TYPE_CHECKING:
-    from camtrack.scene.model import Scene
-
-__all__ = ["check_waypoints", "parse_waypoints"]
+__all__ = ["Workspace", "check_waypoints", "parse_waypoints"]
 
 
-def _fmt(p: np.ndarray) -> str:
-    return f"[{float(p[0]):g}, {float(p[1]):g}]"
+class Workspace(Protocol):
+    """What the checker needs of a scene (:class:`camtrack.scene.Scene` is one)."""
+
+    bounds: tuple[float, float, float, float]
+    obstacles: Sequence[Any]  # each with ``geometry``, ``id`` and ``blocks``
 
 
 def parse_waypoints(raw: Any, *, where: str = "waypoints", min_count: int = 2) -> np.ndarray:
@@ -67,13 +68,14 @@ def parse_waypoints(raw: Any, *, where: str = "waypoints", min_count: int = 2) -
     return np.asarray(raw, dtype=float).reshape(-1, 2)
 
 
-def check_waypoints(scene: Scene, waypoints: Any, *, radius: float = 0.0, where: str = "waypoints",
+def check_waypoints(scene: Workspace, waypoints: Any, *, radius: float = 0.0, where: str = "waypoints",
                     min_count: int = 1) -> np.ndarray:
     """Check that a guide of ``radius`` can stand at every waypoint; return them as an array.
 
     Parameters
     ----------
-    scene : Scene
+    scene : Workspace
+        A :class:`camtrack.scene.Scene`.
     waypoints : array_like, shape (k, 2)
     radius : float
         The guide's radius (0: the point itself must be outside every obstacle).
@@ -104,9 +106,9 @@ def check_waypoints(scene: Scene, waypoints: Any, *, radius: float = 0.0, where:
         if not np.all(np.isfinite(p)):
             raise SceneError(f"{where}[{i}]", f"waypoint {i} has a non-finite coordinate {p.tolist()}")
         if not (xmin <= p[0] <= xmax and ymin <= p[1] <= ymax):
-            raise SceneError(f"{where}[{i}]", f"waypoint {i} at {_fmt(p)} lies outside the bounds {list(scene.bounds)}")
+            raise SceneError(f"{where}[{i}]", f"waypoint {i} at {fmt_point(p)} lies outside the bounds {list(scene.bounds)}")
         if not (xmin + radius <= p[0] <= xmax - radius and ymin + radius <= p[1] <= ymax - radius):
-            raise SceneError(f"{where}[{i}]", f"waypoint {i} at {_fmt(p)} is closer than guide_radius "
+            raise SceneError(f"{where}[{i}]", f"waypoint {i} at {fmt_point(p)} is closer than guide_radius "
                                               f"{radius:g} to the edge of the bounds")
     if not scene.obstacles or len(wps) == 0:
         return wps
@@ -119,8 +121,8 @@ def check_waypoints(scene: Scene, waypoints: Any, *, radius: float = 0.0, where:
         if d[i, j] == 0:
             note = " (view-only obstacles block the guide too: it could never be seen there)" \
                 if o.blocks == "view" else ""
-            raise SceneError(f"{where}[{i}]", f"waypoint {i} at {_fmt(wps[i])} lies inside {kind}obstacle {o.id!r}{note}")
+            raise SceneError(f"{where}[{i}]", f"waypoint {i} at {fmt_point(wps[i])} lies inside {kind}obstacle {o.id!r}{note}")
         if d[i, j] < radius:
-            raise SceneError(f"{where}[{i}]", f"waypoint {i} at {_fmt(wps[i])} is {d[i, j]:.3g} from {kind}obstacle "
+            raise SceneError(f"{where}[{i}]", f"waypoint {i} at {fmt_point(wps[i])} is {d[i, j]:.3g} from {kind}obstacle "
                                               f"{o.id!r}, closer than guide_radius {radius:g}")
     return wps

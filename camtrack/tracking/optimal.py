@@ -7,7 +7,7 @@ fast enough to run beside BFP, so that BFP's cost can be measured against the op
 
 The problem
 -----------
-Same grid, moves and legality as BFP (:mod:`camtrack.tracking`): nodes ``(k, i, j)`` of
+Same grid, moves and legality as BFP (:mod:`camtrack.tracking.bfp`): nodes ``(k, i, j)`` of
 the relative configuration-time space (time slice ``k``, tracking direction ``phi_i``,
 view distance ``l_j``); from slice ``k`` a node moves to one of its 9 neighbours
 ``(i + di, j + dj)``, ``di, dj in {-1, 0, 1}``, in slice ``k + 1``. A transition is legal
@@ -18,7 +18,7 @@ minimises the spec's plan cost
 
     J = sum_{k=1}^{N-1} w_direction*f2(phi_k) + w_distance*f3(l_k) + w_movement*f4(|p_k - p_{k-1}|)
 
-(:meth:`camtrack.cost.CostModel.step_cost`) over all feasible paths from the start to any
+(:meth:`camtrack.tracking.cost.CostModel.step_cost`) over all feasible paths from the start to any
 node of the last slice. The time term ``w_time * f1`` of eq. (1) only steers BFP's
 search order; it is the same for every complete path and plays no part here.
 
@@ -32,9 +32,9 @@ unreachable)::
 
 where ``d_m`` is the displacement from the source's camera position to the target's. The
 step cost depends only on the source and the target, so Bellman's principle holds and the
-recursion is exact over the grid. Each slice is one vectorised numpy step over the whole
-``(9, n_phi, n_l)`` stack of candidates; transition costs and speed masks are computed a
-block of slices at a time. Backpointers are stored as ``int8`` move codes, shape
+recursion is exact over the grid. Each slice is one call of the compiled step
+:func:`camtrack.kernels.dp.dp_slice` over the 9 moves into every node; the legality tables
+come a block of slices at a time. Backpointers are stored as ``int8`` move codes, shape
 ``(N, n_phi, n_l)`` (8,000 x 73 x 17 = 10 MB). The path is traced back from the cheapest
 node of the last slice. Work and memory are linear in the number of time steps.
 
@@ -55,23 +55,20 @@ from collections.abc import Callable
 
 import numpy as np
 
-from camtrack.cost import CostModel
-from camtrack.space import NEIGHBOUR_OFFSETS, TrackingSpace
-from camtrack.tracking import SearchFailure, SearchResult, failure_message, reason_counts
-from camtrack.validity import REASONS, MotionChecker, Reason, ValidityChecker
+from camtrack.kernels.dp import dp_block
+from camtrack.tracking.problem import TrackingProblem
+from camtrack.tracking.result import SearchResult, search_failure
+from camtrack.tracking.space import NEIGHBOUR_OFFSETS, TrackingSpace
+from camtrack.tracking.validity import REASONS, Reason, ValidityChecker, reason_counts
 
 __all__ = ["optimal_search"]
 
 _DI = NEIGHBOUR_OFFSETS[:, 0]
 _DJ = NEIGHBOUR_OFFSETS[:, 1]
-_PROGRESS_EVERY = 32
 
 
 def optimal_search(
-    space: TrackingSpace,
-    checker: ValidityChecker,
-    motion: MotionChecker,
-    cost: CostModel,
+    problem: TrackingProblem,
     *,
     start: tuple[float, float] | None = None,
     deadline: float | None = None,
@@ -82,19 +79,19 @@ def optimal_search(
 
     Parameters
     ----------
-    space, checker, motion, cost
-        The grid, the configuration validity checker (its slice tables are used, in
-        either legality mode), the step (speed) check and the cost terms.
+    problem : TrackingProblem
+        Its validity checker's slice tables are used, in either legality mode.
     start : (phi, l) or None
         The initial configuration (any real values). ``None``: any legal configuration
         of slice 0 may start, as in BFP.
     deadline : float or None
-        ``time.monotonic()`` value; checked once per slice, past it the search stops
+        ``time.monotonic()`` value; checked once per block of slices, past it the search stops
         with ``status="timeout"``.
     progress : callable or None
-        Called every 32 slices with the fraction of slices done, and with 1.0 at the end.
+        Called after every block of slices with the fraction done, and with 1.0 at the end.
     block : int
-        Slices whose legality tables and transition costs are computed together.
+        Slices whose legality tables are computed and whose DP steps run together (the
+        deadline is checked between blocks).
 
     Returns
     -------
@@ -104,83 +101,71 @@ def optimal_search(
         first slice no legal node can be reached in; or ``timeout``. ``expanded`` counts
         reachable nodes processed, ``generated`` transitions evaluated.
     """
-    if not isinstance(space, TrackingSpace):
-        raise TypeError("space must be a TrackingSpace")
+    if not isinstance(problem, TrackingProblem):
+        raise TypeError("problem must be a TrackingProblem")
     if block < 1:
         raise ValueError(f"block must be >= 1, got {block}")
+    space, checker = problem.space, problem.validity
     n_t, n_phi, n_l = space.shape
     if n_t < 1:
         raise ValueError("empty trajectory")
-    if start is not None:
-        phi_s, l_s = float(start[0]), float(start[1])
-        if not (np.isfinite(phi_s) and np.isfinite(l_s)):
-            raise ValueError(f"start must be finite, got {start!r}")
+    if start is not None and not (np.isfinite(float(start[0])) and np.isfinite(float(start[1]))):
+        raise ValueError(f"start must be finite, got {start!r}")
 
     # ---- the start configuration (exactly as BFP chooses it)
-    if start is not None:
-        code = checker.compute(0, np.array([phi_s]), np.array([l_s]))
-        if code[0] != Reason.LEGAL:
-            return _failed(space, "infeasible", 0, reason_counts(code), np.zeros(0), np.zeros(0), 0, 1)
-        i_s, j_s = space.nearest_index(phi_s, l_s)
-    else:
-        phi0, l0 = space.slice_configs()
-        codes = checker.compute(0, phi0, l0)
-        legal = np.nonzero(codes == Reason.LEGAL)[0]
-        if len(legal) == 0:
-            return _failed(space, "infeasible", 0, reason_counts(codes), np.zeros(0), np.zeros(0), 0, len(codes))
-        c0 = cost.node_cost(0, phi0[legal], l0[legal], 0.0)
-        best = int(legal[np.argmin(c0)])
-        i_s, j_s = divmod(best, n_l)
-        phi_s, l_s = float(space.phi[i_s]), float(space.l[j_s])
-    start_xy = space.camera_xy(0, np.array([phi_s]), np.array([l_s]))[0] if start is not None else None
-    if n_t == 1:
-        return SearchResult("ok", np.array([phi_s]), np.array([l_s]), 0, 1)
-    if start is None:
-        phi_s = l_s = None  # the trace recovers the start node chosen by the DP
-
     n = n_phi * n_l
-    limit = motion.limit
-    c_prev = np.full(n, np.inf)
-    if start is not None:
-        c_prev[i_s * n_l + j_s] = 0.0
-    else:  # every legal node of slice 0 may start (the plan's cost excludes sample 0)
-        c_prev[legal] = 0.0
-    back = np.zeros((n_t, n), dtype=np.int8)
-    expanded = 0
-    generated = 1
-    k_done = 0  # last slice whose cost-to-come is known
-    from camtrack.kernels import dp_slice
+    c_prev, first, sx, sy, stopped = _start(problem, start)
+    if stopped is not None:
+        return stopped
+    if n_t == 1:
+        return SearchResult("ok", np.array([first[0]]), np.array([first[1]]), 0, 1)
+    phi_s, l_s = (float(start[0]), float(start[1])) if start is not None else (None, None)  # None: the trace finds it
 
-    w = cost.weights
-    p = space.params
-    cargs = (limit, w.direction, w.distance, w.movement, cost.f2_scale, cost.f3_scale, cost.f4_scale, p.phi0, p.l0)
-    txy, theta = space.trajectory.xy, space.trajectory.theta
-    sx, sy = (float(start_xy[0]), float(start_xy[1])) if start_xy is not None else (0.0, 0.0)
-    c_new = np.empty(n)
-    back_row = np.empty(n, dtype=np.int8)
+    back = np.zeros((n_t, n), dtype=np.int8)
+    counts = np.array([0, 1], dtype=np.int64)  # reachable nodes processed, transitions evaluated
+    k_done = 0  # last slice whose cost-to-come is known
+    args = (problem.track, problem.limits, problem.costs, start is not None, sx, sy, back, counts)
     for k0 in range(1, n_t, block):
+        if deadline is not None and time.monotonic() > deadline:
+            return _partial(space, "timeout", back, c_prev, k_done, phi_s, l_s, None, counts)
         k1 = min(k0 + block, n_t)
-        tables = checker.slice_tables(k0, k1)  # (B, n) reason codes
-        for b in range(k1 - k0):
-            k = k0 + b
-            if deadline is not None and time.monotonic() > deadline:
-                return _partial(space, "timeout", back, c_prev, k_done, phi_s, l_s, None, expanded, generated)
-            n_reach, n_trans = dp_slice(k, c_prev, tables[b], n_phi, n_l, space.phi, space.l, txy, theta,
-                                        k == 1 and start_xy is not None, sx, sy, *cargs, c_new, back_row)
-            expanded += n_reach
-            generated += n_trans
-            if not np.isfinite(c_new).any():
-                rc = _reasons_at(space, checker, k, np.isfinite(c_prev))
-                return _partial(space, "infeasible", back, c_prev, k - 1, phi_s, l_s, rc, expanded, generated)
-            back[k] = back_row
-            c_prev = c_new.copy()
-            k_done = k
-            if progress is not None and k % _PROGRESS_EVERY == 0:
-                progress(k / (n_t - 1))
+        reached = dp_block(k0, k1, c_prev, checker.slice_tables(k0, k1), *args)
+        if reached < k1:
+            rc = _reasons_at(space, checker, reached, np.isfinite(c_prev))
+            return _partial(space, "infeasible", back, c_prev, reached - 1, phi_s, l_s, rc, counts)
+        k_done = k1 - 1
+        if progress is not None:
+            progress(k_done / (n_t - 1))
     phi, l = _trace(space, back, int(np.argmin(c_prev)), n_t - 1, phi_s, l_s)
     if progress is not None:
         progress(1.0)
-    return SearchResult("ok", phi, l, expanded, generated, extra={"optimal_cost": float(np.min(c_prev))})
+    return SearchResult("ok", phi, l, int(counts[0]), int(counts[1]))
+
+
+def _start(problem: TrackingProblem, start: tuple[float, float] | None):
+    """Slice 0 of the DP: (cost-to-come, the first configuration (phi, l), the start's world
+    position (given starts), a result when no legal start exists or None)."""
+    space, checker = problem.space, problem.validity
+    n_l = space.n_l
+    c_prev = np.full(space.slice_size, np.inf)
+    if start is not None:
+        phi_s, l_s = float(start[0]), float(start[1])
+        code = checker.compute(0, np.array([phi_s]), np.array([l_s]))
+        if code[0] != Reason.LEGAL:
+            return c_prev, None, 0.0, 0.0, _stopped(space, 0, reason_counts(code), 1)
+        i_s, j_s = space.nearest_index(phi_s, l_s)
+        c_prev[i_s * n_l + j_s] = 0.0
+        sx, sy = (float(v) for v in space.camera_xy(0, np.array([phi_s]), np.array([l_s]))[0])
+        return c_prev, (phi_s, l_s), sx, sy, None
+    phi0, l0 = space.slice_configs()
+    codes = checker.compute(0, phi0, l0)
+    legal = np.nonzero(codes == Reason.LEGAL)[0]
+    if len(legal) == 0:
+        return c_prev, None, 0.0, 0.0, _stopped(space, 0, reason_counts(codes), len(codes))
+    best = int(legal[np.argmin(problem.cost.node_cost(0, phi0[legal], l0[legal], 0.0))])
+    i_s, j_s = divmod(best, n_l)
+    c_prev[legal] = 0.0  # every legal node of slice 0 may start (the plan's cost excludes sample 0)
+    return c_prev, (float(space.phi[i_s]), float(space.l[j_s])), 0.0, 0.0, None
 
 
 def _trace(space: TrackingSpace, back: np.ndarray, node: int, k_end: int, phi_s: float | None, l_s: float | None):
@@ -206,7 +191,7 @@ def _trace(space: TrackingSpace, back: np.ndarray, node: int, k_end: int, phi_s:
     return phi, l
 
 
-def _reasons_at(space, checker, k, reach) -> dict[str, int]:
+def _reasons_at(space: TrackingSpace, checker: ValidityChecker, k: int, reach: np.ndarray) -> dict[str, int]:
     """Rejected candidates at slice ``k``: the grid neighbours of the reachable nodes of
     slice ``k - 1`` (each counted once, under its first failing check; config-legal ones
     that no reachable source can reach within the speed bound count as ``speed``), plus
@@ -226,21 +211,18 @@ def _reasons_at(space, checker, k, reach) -> dict[str, int]:
     return rc
 
 
-def _failed(space, status, k, rc, phi, l, expanded, generated) -> SearchResult:
-    t = float(space.trajectory.t[k])
-    fail = SearchFailure(k, t, rc, failure_message(k, t, rc))
-    return SearchResult(status, np.asarray(phi, float), np.asarray(l, float), expanded, generated, fail)
+def _stopped(space: TrackingSpace, k: int, reasons: dict[str, int], generated: int) -> SearchResult:
+    """A search that could not start: no legal start configuration."""
+    return SearchResult("infeasible", np.zeros(0), np.zeros(0), 0, generated,
+                        search_failure(space, "infeasible", k, reasons))
 
 
-def _partial(space, status, back, c_prev, k_last, phi_s, l_s, rc, expanded, generated) -> SearchResult:
+def _partial(space: TrackingSpace, status: str, back: np.ndarray, c_prev: np.ndarray, k_last: int,
+             phi_s: float | None, l_s: float | None, rc: dict[str, int] | None, counts: np.ndarray) -> SearchResult:
     """Optimal path to the cheapest node of slice ``k_last`` and the failure at ``k_last + 1``."""
     phi, l = _trace(space, back, int(np.argmin(c_prev)), k_last, phi_s, l_s)
     k = min(k_last + 1, space.n_t - 1)
-    t = float(space.trajectory.t[k])
-    if status == "timeout":
+    if rc is None:
         rc = {name: 0 for name in REASONS}
-        msg = (f"the planning deadline passed with the search at time step {k_last} "
-               f"(t = {space.trajectory.t[k_last]:.2f} s)")
-    else:
-        msg = failure_message(k, t, rc)
-    return SearchResult(status, phi, l, expanded, generated, SearchFailure(k, t, rc, msg))
+    return SearchResult(status, phi, l, int(counts[0]), int(counts[1]), search_failure(space, status, k, rc,
+                                                                                     reached=k_last))

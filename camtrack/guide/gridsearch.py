@@ -2,7 +2,7 @@
 
 This is the search underneath the guide's path planner: the seed paper (Li & Yu 1999,
 section 4) describes "a path planning module that computes sequences of holonomic
-motions for the target"; :mod:`camtrack.guide` runs this A* between consecutive tour
+motions for the target"; :mod:`camtrack.guide.route` runs this A* between consecutive tour
 waypoints on a workspace grid and then straightens the result with exact geometry.
 
 Moves and costs follow the MovingAI benchmark convention (Sturtevant 2012), so the
@@ -17,8 +17,8 @@ Moves and costs follow the MovingAI benchmark convention (Sturtevant 2012), so t
 
 Implementation notes (speed): the grid is padded with a one-cell blocked border and
 flattened, so a neighbour is ``n + offset`` with no bounds test. The search loop is a
-compiled kernel (numba; ~0.1 us per expansion against ~2 us in plain Python), while
-input checks and typed errors stay here. Heap entries are ``(f, counter, node)``; the
+compiled kernel (:mod:`camtrack.kernels.astar`; ~0.1 us per expansion against ~2 us in
+plain Python), while input checks and typed errors stay here. Heap entries are ``(f, counter, node)``; the
 counter decreases, so among equal ``f`` the most recently pushed (usually the deepest)
 node is expanded first, which keeps the search narrow in open areas. Stale heap entries
 (a node pushed again with a better ``g``) are skipped through the closed set. A deadline
@@ -27,13 +27,13 @@ becomes an expansion budget at a generous speed bound.
 
 from __future__ import annotations
 
-import heapq
 import math
 import time
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
+
+from camtrack.kernels.astar import astar_kernel, trace_kernel
 
 __all__ = ["GridPath", "GridSearchError", "NoPathError", "SearchTimeout", "astar_grid"]
 
@@ -157,7 +157,7 @@ def astar_grid(
         if left <= 0:
             raise SearchTimeout(f"grid search from {(sr, sc)} to {(gr, gc)} started past its deadline")
         budget = max(1024, int(left * _EXPANSIONS_PER_S))
-    status, expanded, parent = _astar_kernel(np.frombuffer(free, dtype=np.uint8), w2, s, t, tr, tc, budget)
+    status, expanded, parent = astar_kernel(np.frombuffer(free, dtype=np.uint8), w2, s, t, tr, tc, budget)
     if status == 2:
         raise SearchTimeout(
             f"grid search from {(sr, sc)} to {(gr, gc)} passed its deadline after {expanded} expansions"
@@ -165,7 +165,7 @@ def astar_grid(
     if status == 0:
         raise NoPathError(f"goal {(gr, gc)} is not reachable from start {(sr, sc)} ({expanded} cells explored)")
 
-    flat = _trace_kernel(parent, s, t)
+    flat = trace_kernel(parent, s, t)
     rows, cols = np.divmod(flat, w2)
     cells = np.stack([rows - 1, cols - 1], axis=1)
     steps = np.abs(np.diff(cells, axis=0)).sum(axis=1)
@@ -176,69 +176,3 @@ def astar_grid(
 
 #: A generous bound on the kernel's speed, to turn a deadline into an expansion budget.
 _EXPANSIONS_PER_S = 50e6
-
-
-@nb.njit(cache=True, nogil=True)
-def _astar_kernel(free, w2, s, t, tr, tc, budget):
-    """A* over the padded flat grid ``free`` (uint8); returns (status, expanded, parent).
-
-    status 1: found, 0: no path, 2: more than ``budget`` expansions (budget < 0: none).
-    Heap entries are (f, counter, node) with a decreasing counter, so among equal f the
-    most recently pushed node pops first; stale entries (closed nodes) are skipped.
-    """
-    n_cells = len(free)
-    g = np.full(n_cells, np.inf)
-    parent = np.full(n_cells, -1, np.int64)
-    closed = np.zeros(n_cells, np.uint8)
-    k2 = math.sqrt(2.0) - 1.0
-    sq2 = math.sqrt(2.0)
-    offs = np.array([1, -1, w2, -w2, w2 + 1, w2 - 1, -w2 + 1, -w2 - 1], np.int64)
-    costs = np.array([1.0, 1.0, 1.0, 1.0, sq2, sq2, sq2, sq2])
-    fa = np.array([0, 1, 2, 3, 0, 1, 0, 1], np.int64)
-    fb = np.array([0, 1, 2, 3, 2, 2, 3, 3], np.int64)
-    g[s] = 0.0
-    r0, c0 = s // w2, s % w2
-    dx, dy = abs(c0 - tc), abs(r0 - tr)
-    heap = [(dx + k2 * dy if dx > dy else dy + k2 * dx, 0, s)]
-    counter = 0
-    expanded = 0
-    fl = np.zeros(4, np.uint8)
-    while len(heap) > 0:
-        _, _, n = heapq.heappop(heap)
-        if closed[n]:
-            continue
-        if n == t:
-            return 1, expanded, parent
-        closed[n] = 1
-        expanded += 1
-        if budget >= 0 and expanded > budget:
-            return 2, expanded, parent
-        gn = g[n]
-        fl[0], fl[1], fl[2], fl[3] = free[n + 1], free[n - 1], free[n + w2], free[n - w2]
-        for q in range(8):
-            if fl[fa[q]] and fl[fb[q]]:
-                m = n + offs[q]
-                if free[m] and not closed[m]:
-                    ng = gn + costs[q]
-                    if ng < g[m]:
-                        g[m] = ng
-                        parent[m] = n
-                        counter -= 1
-                        r, c = m // w2, m % w2
-                        dx, dy = abs(c - tc), abs(r - tr)
-                        heapq.heappush(heap, (ng + (dx + k2 * dy if dx > dy else dy + k2 * dx), counter, m))
-    return 0, expanded, parent
-
-
-@nb.njit(cache=True)
-def _trace_kernel(parent, s, t):
-    n, count = t, 1
-    while n != s:
-        n = parent[n]
-        count += 1
-    out = np.empty(count, np.int64)
-    n = t
-    for i in range(count - 1, -1, -1):
-        out[i] = n
-        n = parent[n]
-    return out

@@ -12,7 +12,9 @@ dp)`` equal intervals (so a one-step change of ``l`` moves it by at most ``dp``)
 time step follows from the velocity bound, ``dt = dp / v_max``, unless given.
 
 The space owns the metric: :meth:`TrackingSpace.camera_xy` maps configurations to world
-positions, and a motion's length is the world-frame displacement between them.
+positions (:func:`camtrack.geometry.camera_positions`; the kernels' scalar twin is
+:func:`camtrack.kernels.packs.camera_xy`), and a motion's length is the world-frame
+displacement between them.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from camtrack.geometry import camera_positions
+from camtrack.kernels.packs import Track
 from camtrack.params import Params
 
 __all__ = ["NEIGHBOUR_OFFSETS", "TargetTrajectory", "TrackingSpace"]
@@ -126,3 +129,8 @@ class TrackingSpace:
     def slice_configs(self) -> tuple[np.ndarray, np.ndarray]:
         """(phi, l) of every node of a slice, each shape (n_phi * n_l,)."""
         return self._phi_flat, self._l_flat
+
+    def track(self) -> Track:
+        """The trajectory and the grid as the kernels' :class:`~camtrack.kernels.packs.Track`."""
+        tr = self.trajectory
+        return Track(tr.xy, tr.theta, self.phi, self.l)

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from camtrack.kernels.packs import Costs
 from camtrack.params import Params, Weights
 
 __all__ = ["CostModel"]
@@ -56,6 +57,13 @@ class CostModel:
         """``1 / (v_max * dt)``: f4 per unit of displacement."""
         p = self.params
         return 1.0 / (p.v_max * p.time_step)
+
+    def pack(self) -> Costs:
+        """The weights and scales as the kernels' :class:`~camtrack.kernels.packs.Costs`
+        (where eq. (1) is written for compiled code)."""
+        w, p = self.weights, self.params
+        return Costs(float(w.time), float(w.direction), float(w.distance), float(w.movement), float(self.f2_scale),
+                     float(self.f3_scale), float(self.f4_scale), float(p.phi0), float(p.l0))
 
     def f1(self, k: np.ndarray | int) -> np.ndarray:
         n = self.n_steps - 1

@@ -14,33 +14,28 @@ import math
 
 import numpy as np
 
-from camtrack.cost import CostModel
 from camtrack.geometry import wrap_angle
-from camtrack.space import TrackingSpace
-from camtrack.validity import MotionChecker, Reason, ValidityChecker
+from camtrack.kernels.smooth import SMOOTH_UNDECIDED, SMOOTH_WORSE, segment_try, smooth_run
+from camtrack.tracking.problem import TrackingProblem
+from camtrack.tracking.validity import Reason
 
 __all__ = ["smooth_path", "view_angles"]
 
 
-def smooth_path(
-    space: TrackingSpace,
-    checker: ValidityChecker,
-    motion: MotionChecker,
-    cost: CostModel,
-    phi: np.ndarray,
-    l: np.ndarray,
-    *,
-    max_window: int = 64,
-) -> tuple[np.ndarray, np.ndarray, int]:
+def smooth_path(problem: TrackingProblem, phi: np.ndarray, l: np.ndarray, *,
+                max_window: int = 64) -> tuple[np.ndarray, np.ndarray, int]:
     """Shortcut the path with straight (t, phi, l) segments that lower the cost.
 
     From each anchor ``a`` the segment to ``b = a + 2, a + 4, a + 8, ...`` (up to
     ``max_window``) is tried while it stays legal and cheaper; the longest success
     replaces samples ``a+1 .. b-1`` and the anchor moves to ``b``. Endpoints never move,
-    so the cost outside the segment is unchanged and the total never rises.
+    so the cost outside the segment is unchanged and the total never rises. Each attempt
+    runs compiled (:func:`camtrack.kernels.smooth.segment_try`); one that meets a sample
+    at a decision boundary is redone exactly with shapely.
 
     Parameters
     ----------
+    problem : TrackingProblem
     phi, l : ndarray, shape (N,)
 
     Returns
@@ -54,87 +49,81 @@ def smooth_path(
     n = len(phi)
     if n < 3:
         return phi, l, 0
-    ks = np.arange(n)
-    cam = space.camera_xy(ks, phi, l)
-    fast = _FastTry(space, checker, motion, cost, max_window)
+    cam = np.ascontiguousarray(problem.space.camera_xy(np.arange(n), phi, l))
+    out = np.empty((4, max_window))
+    best = np.empty((4, max_window))
+    args = (problem.track, problem.limits, problem.costs, problem.motion_grid, problem.view_grid, problem.view_all,
+            max_window, out, best)
     replaced = 0
     a = 0
-    while a < n - 2:
-        best = None
-        span = 2
-        while span <= max_window and a + span < n:
-            b = a + span
-            got = fast.attempt(a, b, phi, l, cam)
-            if got is None:  # a sample too close to a boundary for the kernels: exact path
-                got = _attempt_exact(space, checker, motion, cost, a, b, phi, l, cam)
-            if got is False:
-                break
-            best = (b, *got)
-            span *= 2
-        if best is None:
-            a += 1
-            continue
-        b, nphi, nl, ncam = best
-        phi[a + 1 : b] = nphi
-        l[a + 1 : b] = nl
-        cam[a + 1 : b] = ncam
-        replaced += 1
-        a = b
-    return phi, l, replaced
+    while True:
+        done, a, count, tried = smooth_run(a, phi, l, cam, *args)
+        replaced += count
+        problem.validity.counts.evaluated += tried
+        if done:
+            return phi, l, replaced
+        # an attempt from anchor a met a sample at a decision boundary: this anchor exactly
+        a, count = _anchor(problem, a, phi, l, cam, out, max_window)
+        replaced += count
 
 
-class _FastTry:
-    """Smoothing attempts decided by :func:`camtrack.kernels.segment_try`."""
-
-    def __init__(self, space, checker, motion, cost, max_window):
-        from camtrack.geometry import EPS
-        from camtrack.kernels import segment_try
-
-        self._try = segment_try
-        p = space.params
-        m, v, bounds = checker.kernel_args()
-        w = cost.weights
-        self._head = (space.trajectory.xy, space.trajectory.theta, p.phi0, p.phi_half_range, p.l_min, p.l_max,
-                      bounds, p.camera_radius + EPS, p.must_see_width,
-                      m.edges, m.start, m.items, m.inside, m.origin[0], m.origin[1], m.cell, m.shape[0], m.shape[1],
-                      v.edges, v.bbox, np.arange(len(v.edges), dtype=np.int64), v.start, v.items, v.inside,
-                      v.origin[0], v.origin[1], v.cell, v.shape[0], v.shape[1],
-                      motion.limit, w.direction, w.distance, w.movement, cost.f2_scale, cost.f3_scale,
-                      cost.f4_scale, p.l0)
-        self._out = tuple(np.empty(max_window) for _ in range(4))
-        self.checker = checker
-
-    def attempt(self, a, b, phi, l, cam):
-        """(phi, l, cam) of the new samples, False when the step is refused, None when undecided."""
-        status = self._try(a, b, phi, l, cam[:, 0], cam[:, 1], *self._head, *self._out)
-        self.checker.evaluated += b - a - 1
-        if status == 2:
-            return None
-        if status == 1:
-            return False
-        m = b - a - 1
-        op, ol, ox, oy = (arr[:m].copy() for arr in self._out)
-        return op, ol, np.column_stack([ox, oy])
+def _anchor(problem: TrackingProblem, a: int, phi: np.ndarray, l: np.ndarray, cam: np.ndarray, out: np.ndarray,
+            max_window: int) -> tuple[int, int]:
+    """One anchor of :func:`smooth_path`, with attempts the kernel cannot decide redone by
+    shapely; applies the longest success in place. Returns (next anchor, segments replaced)."""
+    n = len(phi)
+    best = None
+    span = 2
+    while span <= max_window and a + span < n:
+        b = a + span
+        got = _attempt(problem, a, b, phi, l, cam, out)
+        if got is None:
+            break
+        best = (b, *got)
+        span *= 2
+    if best is None:
+        return a + 1, 0
+    b, nphi, nl, ncam = best
+    phi[a + 1 : b] = nphi
+    l[a + 1 : b] = nl
+    cam[a + 1 : b] = ncam
+    return b, 1
 
 
-def _attempt_exact(space, checker, motion, cost, a, b, phi, l, cam):
-    """The same attempt as :func:`camtrack.kernels.segment_try`, through shapely."""
+def _attempt(problem: TrackingProblem, a: int, b: int, phi: np.ndarray, l: np.ndarray, cam: np.ndarray,
+             out: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(phi, l, cam) of the new samples a+1 .. b-1 when the segment a..b is legal and cheaper, else None."""
+    status = segment_try(a, b, phi, l, cam, problem.track, problem.limits, problem.costs, problem.motion_grid,
+                         problem.view_grid, problem.view_all, out)
+    problem.validity.counts.evaluated += b - a - 1
+    if status == SMOOTH_UNDECIDED:  # a sample too close to a boundary for the kernels
+        return _attempt_exact(problem, a, b, phi, l, cam)
+    if status == SMOOTH_WORSE:
+        return None
+    m = b - a - 1
+    return out[0, :m].copy(), out[1, :m].copy(), np.column_stack([out[2, :m], out[3, :m]])
+
+
+def _attempt_exact(problem: TrackingProblem, a: int, b: int, phi: np.ndarray, l: np.ndarray,
+                   cam: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The same attempt as :func:`camtrack.kernels.smooth.segment_try`, through shapely."""
+    space, motion, cost = problem.space, problem.motion, problem.cost
     inner = np.arange(a + 1, b)
     frac = (inner - a) / (b - a)
     nphi = phi[a] + frac * (phi[b] - phi[a])
     nl = l[a] + frac * (l[b] - l[a])
-    if np.any(checker.compute(inner, nphi, nl) != Reason.LEGAL):
-        return False
+    if np.any(problem.validity.compute(inner, nphi, nl) != Reason.LEGAL):
+        return None
     ncam = space.camera_xy(inner, nphi, nl)
     chain = np.vstack([cam[a : a + 1], ncam, cam[b : b + 1]])
     ndisp = motion.displacement(chain[:-1], chain[1:])
     if not np.all(motion.ok(ndisp)):
-        return False
+        return None
     odisp = motion.displacement(cam[a:b], cam[a + 1 : b + 1])
     old = float(np.sum(cost.step_cost(phi[a + 1 : b + 1], l[a + 1 : b + 1], odisp)))
     new = float(np.sum(cost.step_cost(np.append(nphi, phi[b]), np.append(nl, l[b]), ndisp)))
     if not new < old - 1e-12 * max(1.0, abs(old)):
-        return False
+        return None
     return nphi, nl, ncam
 
 

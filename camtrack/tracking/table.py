@@ -4,7 +4,8 @@ The paper's future work (section 6) is to "compute the forbidden regions in the
 configuration-time space in a pre-processing step and check for legality of a
 configuration in a lookup table". :class:`SliceLegality` does this lazily, a block of time
 slices at a time, and returns exactly the reason codes that
-:meth:`camtrack.validity.ValidityChecker.compute` returns, configuration for configuration.
+:meth:`camtrack.tracking.ExactChecker.compute` returns, configuration for configuration;
+:class:`TableChecker` is the validity checker built on it.
 
 How it stays exact while avoiding most polygon tests
 ----------------------------------------------------
@@ -34,7 +35,7 @@ F(c) + hd``. That turns into three verdicts per cell and test radius ``R``:
    the exact shapely test.
 
 The raster never decides a borderline case: those go to the same shapely predicates
-:meth:`~camtrack.validity.ValidityChecker.compute` uses, so the table's reason codes are
+:meth:`~camtrack.tracking.ExactChecker.compute` uses, so the table's reason codes are
 identical to the exact ones (tested on every node of many slices of every bundled scene
 and of random scenes), and every plan is still checked exactly by
 :func:`camtrack.validate.validate_plan`.
@@ -54,8 +55,12 @@ import numpy as np
 import shapely
 
 from camtrack.geometry import EPS, discs_inside
+from camtrack.kernels.packs import Limits
+from camtrack.scene import Scene
+from camtrack.tracking.space import TrackingSpace
+from camtrack.tracking.validity import ExactChecker, Reason
 
-__all__ = ["ClearanceRaster", "SliceLegality", "clearance_raster"]
+__all__ = ["ClearanceRaster", "SliceLegality", "TableChecker", "clearance_raster", "default_cell"]
 
 # Codes of the per-cell verdict rasters.
 _AMBIGUOUS = np.uint8(0)
@@ -66,8 +71,6 @@ _HIT = np.uint8(2)
 #: far above the rounding error of the distances and positions involved.
 TOL = 1e-7
 
-# Reason codes (mirrors camtrack.validity.Reason without importing it: no cycle).
-_LEGAL, _BOUNDS, _COLLISION, _OCCLUSION = 0, 1, 2, 3
 
 _CACHE: OrderedDict = OrderedDict()
 _CACHE_SIZE = 16
@@ -165,7 +168,7 @@ def _build_raster(geometry: shapely.Geometry, bounds: tuple[float, float, float,
     return ClearanceRaster(float(x0), float(y0), float(cell), field.reshape(ny, nx), float(cap))
 
 
-def clearance_raster(scene, kind: str, cell: float, cap: float) -> ClearanceRaster | None:
+def clearance_raster(scene: Scene, kind: str, cell: float, cap: float) -> ClearanceRaster | None:
     """The (cached) clearance raster of a scene's ``kind`` geometry ("motion" or "view").
 
     Returns None when the scene has no obstacle of that kind.
@@ -200,12 +203,14 @@ def default_cell(params, bounds) -> float:
 
 
 class SliceLegality:
-    """Reason codes of whole time slices, identical to ``ValidityChecker.compute``.
+    """Reason codes of whole time slices, identical to :meth:`ExactChecker.compute`.
 
     Parameters
     ----------
     scene : Scene
     space : TrackingSpace
+    exact : ExactChecker, optional
+        Decides what the raster leaves open (default: a new one).
     cell : float, optional
         Raster cell side (default :func:`default_cell`).
     ray_step : float, optional
@@ -217,7 +222,8 @@ class SliceLegality:
         Configurations that needed an exact (shapely) test, collision and occlusion.
     """
 
-    def __init__(self, scene, space, *, cell: float | None = None, ray_step: float | None = None) -> None:
+    def __init__(self, scene: Scene, space: TrackingSpace, *, exact: ExactChecker | None = None,
+                 cell: float | None = None, ray_step: float | None = None) -> None:
         p = space.params
         self.scene = scene
         self.space = space
@@ -233,9 +239,7 @@ class SliceLegality:
         cap = max(self._radius + EPS, self._rho) + 3 * hd + 1e-3
         self._motion = scene.motion_geometry if scene.motion_obstacles else None
         self._view = scene.view_geometry if scene.view_obstacles else None
-        from camtrack.validity import ValidityChecker
-
-        self._exact = ValidityChecker(scene, space)  # exact codes for what the raster leaves open
+        self._exact = exact if exact is not None else ExactChecker(scene, space)  # what the raster leaves open
         mr = clearance_raster(scene, "motion", self.cell, cap)
         vr = clearance_raster(scene, "view", self.cell, cap)
         self._mr, self._vr = mr, vr
@@ -286,7 +290,7 @@ class SliceLegality:
         -------
         ndarray, shape (B, n_phi * n_l), uint8
             Flattened as ``i * n_l + j``, the same codes (bounds, collision, occlusion) as
-            ``ValidityChecker.compute(k, phi, l)`` gives for each node.
+            ``ExactChecker.compute(k, phi, l)`` gives for each node.
         """
         sp = self.space
         ks = np.asarray(ks, dtype=np.int64).reshape(-1)
@@ -302,21 +306,21 @@ class SliceLegality:
         cam = sp.camera_xy(ks[:, None], self._phi_f[None, :], self._l_f[None, :])
         ok = self._in_range[None, :] & discs_inside(cam.reshape(-1, 2), self._radius, self.scene.bounds,
                                                    margin=EPS).reshape(B, n)
-        out[~ok] = _BOUNDS
+        out[~ok] = Reason.BOUNDS
         # ---- collision
         if self._mcode is not None:
             cell = self._mr.cell_index(cam[..., 0], cam[..., 1])
             v = self._mcode[cell]
             hit = ok & (v == _HIT)
             amb = ok & (v == _AMBIGUOUS)
-            out[hit] = _COLLISION
+            out[hit] = Reason.COLLISION
             ok &= ~hit
             if amb.any():
                 bi, ni = np.nonzero(amb)
                 self.exact_tests += len(bi)
-                codes = self._exact.fast_many(ks[bi], self._phi_f[ni], self._l_f[ni])
-                hit = codes == _COLLISION
-                out[bi[hit], ni[hit]] = _COLLISION
+                codes = self._exact.codes_many(ks[bi], self._phi_f[ni], self._l_f[ni])
+                hit = codes == Reason.COLLISION
+                out[bi[hit], ni[hit]] = Reason.COLLISION
                 ok[bi[hit], ni[hit]] = False
         # ---- occlusion
         if self._vr is not None and ok.any():
@@ -338,7 +342,7 @@ class SliceLegality:
             okr = ok3[rb, ri]  # (R, n_l)
             blk = okr & sure_block
             br, bj = np.nonzero(blk)
-            out[rb[br], ri[br] * n_l + bj] = _OCCLUSION
+            out[rb[br], ri[br] * n_l + bj] = Reason.OCCLUSION
             amb = okr & ~sure_block & ~sure_clear
             if amb.any():
                 ar, aj = np.nonzero(amb)
@@ -346,13 +350,96 @@ class SliceLegality:
                 dec_clear = np.all(rows > self._need_tab[aj], axis=1)
                 dec_block = np.any(rows < self._rin_tab[aj], axis=1) & ~dec_clear
                 bi, ni = rb[ar], ri[ar] * n_l + aj
-                out[bi[dec_block], ni[dec_block]] = _OCCLUSION
+                out[bi[dec_block], ni[dec_block]] = Reason.OCCLUSION
                 rest = ~(dec_clear | dec_block)
                 bi, ni = bi[rest], ni[rest]
                 if len(bi):
                     self.exact_tests += len(bi)
                     # the exact codes (the compiled kernels, shapely within DELTA of a boundary)
-                    codes = self._exact.fast_many(ks[bi], self._phi_f[ni], self._l_f[ni])
-                    occ = codes == _OCCLUSION
-                    out[bi[occ], ni[occ]] = _OCCLUSION
+                    codes = self._exact.codes_many(ks[bi], self._phi_f[ni], self._l_f[ni])
+                    occ = codes == Reason.OCCLUSION
+                    out[bi[occ], ni[occ]] = Reason.OCCLUSION
         return out
+
+
+class TableChecker:
+    """Legality looked up in slice tables, computed lazily a block of slices at a time.
+
+    The paper's future work (section 6): the forbidden regions of the configuration-time
+    space computed in a pre-processing step and looked up during the search. Same
+    interface and identical codes as :class:`~camtrack.tracking.validity.ExactChecker`,
+    which it uses for configurations off the grid and for what the raster leaves open.
+
+    Parameters
+    ----------
+    scene : Scene
+    space : TrackingSpace
+    block : int
+        Slices tabulated together when a missing slice is asked for.
+    """
+
+    mode = "table"
+    tabulated = True
+
+    def __init__(self, scene: Scene, space: TrackingSpace, *, block: int = 8) -> None:
+        self.exact = ExactChecker(scene, space)
+        self.space = space
+        self.block = max(1, int(block))
+        self._slicer: SliceLegality | None = None
+        self._tables: dict[int, np.ndarray] = {}
+        self.counts = self.exact.counts
+
+    # the interface, delegated to the exact checker for configurations off the tables
+    @property
+    def motion_grid(self):
+        return self.exact.motion_grid
+
+    @property
+    def view_grid(self):
+        return self.exact.view_grid
+
+    @property
+    def limits(self) -> Limits:
+        return self.exact.limits
+
+    def compute(self, k: int | np.ndarray, phi: np.ndarray, l: np.ndarray) -> np.ndarray:
+        """Reason codes by shapely (see :meth:`ExactChecker.compute`)."""
+        return self.exact.compute(k, phi, l)
+
+    def codes(self, k: int | np.ndarray, phi: np.ndarray, l: np.ndarray) -> np.ndarray:
+        """Reason codes of any configurations (see :meth:`ExactChecker.codes`)."""
+        return self.exact.codes(k, phi, l)
+
+    def slice_table(self, k: int) -> np.ndarray:
+        """All reason codes of slice ``k``, shape (n_phi * n_l,), computed once.
+
+        The first request for a slice computes it and the next ``block - 1`` slices not
+        yet known in one vectorised batch.
+        """
+        tab = self._tables.get(k)
+        if tab is None:
+            k1 = min(k + self.block, self.space.n_t)
+            self._fill([kk for kk in range(k, k1) if kk not in self._tables])
+            tab = self._tables[k]
+        return tab
+
+    def slices_known(self) -> list[int]:
+        """The slices tabulated so far, in order."""
+        return sorted(self._tables)
+
+    def slice_tables(self, k0: int, k1: int) -> np.ndarray:
+        """Reason codes of slices ``k0 .. k1 - 1``, shape (k1 - k0, n_phi * n_l), uint8."""
+        self._fill([k for k in range(k0, k1) if k not in self._tables])
+        if k1 <= k0:
+            return np.zeros((0, self.space.slice_size), dtype=np.uint8)
+        return np.stack([self._tables[k] for k in range(k0, k1)])
+
+    def _fill(self, ks: list[int]) -> None:
+        if not ks:
+            return
+        if self._slicer is None:
+            self._slicer = SliceLegality(self.exact.scene, self.space, exact=self.exact)
+        codes = self._slicer.codes(np.asarray(ks, dtype=np.int64))
+        self.counts.evaluated += codes.size
+        for kk, row in zip(ks, codes):
+            self._tables[kk] = row

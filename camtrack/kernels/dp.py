@@ -1,0 +1,128 @@
+"""One forward step of the optimal planner's dynamic programme, compiled.
+
+See :mod:`camtrack.tracking.optimal` for the recursion and its proof of exactness.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from camtrack.kernels.edges import LEGAL
+from camtrack.kernels.packs import camera_xy, move_cost, view_cost
+
+__all__ = ["dp_block", "dp_slice"]
+
+
+@nb.njit(cache=True, nogil=True)
+def dp_slice(k, c_prev, codes, tr, lim, c, from_start, sx, sy, c_new, back_row):
+    """The cost-to-come of slice ``k`` from that of slice ``k - 1``.
+
+    ``c_new[t] = min over the 9 moves m of c_prev[source(t, m)] + step_cost(t, m)`` over
+    legal targets (``codes[t] == LEGAL``), in-grid sources and moves within the speed bound
+    ``lim.max_step`` (``inf`` if none); ``back_row[t]`` is the first minimising move
+    (moves ordered di, dj in -1, 0, 1). With ``from_start`` every move leaves from the
+    (possibly off-grid) start at (sx, sy).
+
+    Parameters
+    ----------
+    k : int
+    c_prev, c_new : ndarray, shape (n_phi * n_l,)
+    codes : ndarray of uint8, shape (n_phi * n_l,)
+        Reason codes of slice ``k``.
+    tr, lim, c : Track, Limits, Costs
+    from_start : bool
+    sx, sy : float
+    back_row : ndarray of int8, shape (n_phi * n_l,)
+
+    Returns
+    -------
+    (n_reachable, n_transitions)
+        Reachable nodes of slice k - 1 and the in-grid moves they generate.
+    """
+    n_phi, n_l = len(tr.phi), len(tr.l)
+    kp = k - 1
+    n = n_phi * n_l
+    px = np.empty(n)
+    py = np.empty(n)
+    n_reach = 0
+    n_trans = 0
+    for i in range(n_phi):
+        for j in range(n_l):
+            s = i * n_l + j
+            px[s], py[s] = camera_xy(tr.txy[kp, 0], tr.txy[kp, 1], tr.theta[kp], tr.phi[i], tr.l[j])
+            if c_prev[s] < np.inf:
+                n_reach += 1
+                for di in range(-1, 2):
+                    for dj in range(-1, 2):
+                        if 0 <= i + di < n_phi and 0 <= j + dj < n_l:
+                            n_trans += 1
+    for i in range(n_phi):
+        for j in range(n_l):
+            t = i * n_l + j
+            c_new[t] = np.inf
+            back_row[t] = 0
+            if codes[t] != LEGAL:
+                continue
+            cx, cy = camera_xy(tr.txy[k, 0], tr.txy[k, 1], tr.theta[k], tr.phi[i], tr.l[j])
+            base = view_cost(c, tr.phi[i], tr.l[j])
+            best = np.inf
+            bm = 0
+            m = 0
+            for di in range(-1, 2):
+                for dj in range(-1, 2):
+                    si, sj = i - di, j - dj
+                    if 0 <= si < n_phi and 0 <= sj < n_l:
+                        s = si * n_l + sj
+                        cp = c_prev[s]
+                        if cp < np.inf:
+                            if from_start:
+                                ox, oy = sx, sy
+                            else:
+                                ox, oy = px[s], py[s]
+                            disp = math.sqrt((cx - ox) ** 2 + (cy - oy) ** 2)
+                            if disp <= lim.max_step:
+                                cost = cp + (base + move_cost(c, disp))
+                                if cost < best:
+                                    best = cost
+                                    bm = m
+                    m += 1
+            c_new[t] = best
+            back_row[t] = bm
+    return n_reach, n_trans
+
+
+@nb.njit(cache=True, nogil=True)
+def dp_block(k0, k1, c_prev, tables, tr, lim, c, from_start, sx, sy, back, counts):
+    """:func:`dp_slice` for slices ``k0 .. k1 - 1`` in one call.
+
+    ``tables[b]`` holds the reason codes of slice ``k0 + b``; ``c_prev`` (the cost-to-come
+    of slice ``k0 - 1``) is updated in place; ``back[k]`` receives each slice's move codes;
+    ``counts`` = [reachable nodes, transitions] accumulates. ``from_start`` applies to slice 1.
+
+    Returns
+    -------
+    int
+        ``k1`` when every slice was reached, else the first slice no legal node reaches
+        (``c_prev`` then still holds the slice before it).
+    """
+    n = len(c_prev)
+    c_new = np.empty(n)
+    for k in range(k0, k1):
+        n_reach, n_trans = dp_slice(k, c_prev, tables[k - k0], tr, lim, c, from_start and k == 1, sx, sy, c_new,
+                                    back[k])
+        counts[0] += n_reach
+        counts[1] += n_trans
+        reached = False
+        for t in range(n):
+            if c_new[t] < np.inf:
+                reached = True
+                break
+        if not reached:
+            for t in range(n):
+                back[k, t] = 0
+            return k
+        c_prev[:] = c_new
+    return k1
