@@ -1,4 +1,5 @@
-"""Dependencies shared by the routers: the app's state and the optional API key."""
+"""Dependencies shared by the routers: the app's state (settings, store, catalogue, planning
+pool, plan service) and the optional API key."""
 
 from __future__ import annotations
 
@@ -10,9 +11,10 @@ from fastapi.security import APIKeyHeader
 from app.catalog import SceneCatalog
 from app.config import Settings
 from app.planning import PlanningPool
+from app.service import PlanService
 from app.store import Store
 
-__all__ = ["get_catalog", "get_pool", "get_settings", "get_store", "require_api_key"]
+__all__ = ["get_catalog", "get_pool", "get_service", "get_settings", "get_store", "require_api_key"]
 
 _api_key_header = APIKeyHeader(name="X-API-Key", auto_error=False,
                                description="Needed by write endpoints when the service has an API key set")
@@ -32,6 +34,10 @@ def get_catalog(request: Request) -> SceneCatalog:
 
 def get_pool(request: Request) -> PlanningPool:
     return request.app.state.pool
+
+
+def get_service(request: Request) -> PlanService:
+    return request.app.state.service
 
 
 def require_api_key(key: str | None = Security(_api_key_header),

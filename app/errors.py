@@ -1,12 +1,20 @@
-"""Errors at the edge: the library's typed errors and the service's own, mapped to HTTP.
+"""The service's errors, and the one place they are mapped to HTTP (the exception handlers).
 
-- ``RequestError``, ``SceneError``, ``ParamsError``, ``ReplanError``, ``PlanError`` and
-  :class:`FieldError` -> 422 ``{"detail": [{"loc": [...], "msg": ..., "type": ...}]}``,
-  the shape FastAPI uses for its own validation errors; ``loc`` is the failing field's
-  path (``["body", "waypoints", 2]``).
-- :class:`PlanTimeout` -> 504 ``{"detail": {"error": "timeout", "message": ...}}``.
+Field errors, 422 ``{"detail": [{"loc": [...], "msg": ..., "type": ...}]}`` (the shape
+FastAPI uses for its own validation errors):
+
+- every :class:`camtrack.errors.FieldError` (the library's ``SceneError``, ``ParamsError``,
+  ``RequestError``, ``PlanError``, ``ReplanError``, ...) and the service's own
+  :class:`ServiceFieldError` / :class:`LimitError`, which derive from it; ``loc`` is
+  ``["body", *where_to_loc(where)]`` (``"waypoints[2]"`` -> ``["body", "waypoints", 2]``).
+
+Other service errors, each its own small class:
+
+- :class:`NotFound` (:class:`PlanNotFound`) -> 404 ``{"detail": message}``;
+- :class:`Conflict` (:class:`SceneConflict`) -> 409 ``{"detail": message}``;
 - :class:`ServiceBusy` -> 503 ``{"detail": {"error": "busy", "message": ...}}`` with
-  ``Retry-After``.
+  ``Retry-After``;
+- :class:`PlanTimeout` -> 504 ``{"detail": {"error": "timeout", "message": ...}}``.
 """
 
 from __future__ import annotations
@@ -17,13 +25,10 @@ from typing import Any
 from fastapi import FastAPI, Request
 from starlette.responses import JSONResponse
 
-from camtrack.params import ParamsError
-from camtrack.plan import PlanError
-from camtrack.replan import ReplanError
-from camtrack.request import RequestError
-from camtrack.scene import SceneError
+from camtrack.errors import FieldError
 
-__all__ = ["FieldError", "PlanTimeout", "ServiceBusy", "document_error_responses", "install_handlers", "where_to_loc"]
+__all__ = ["Conflict", "LimitError", "NotFound", "PlanNotFound", "PlanTimeout", "SceneConflict", "ServiceBusy",
+           "ServiceError", "ServiceFieldError", "document_error_responses", "install_handlers", "where_to_loc"]
 
 _ID_NOTE = re.compile(r"\s*\(id '(?:[^'\\]|\\.)*'\)|\s*\(id \"(?:[^\"\\]|\\.)*\"\)")
 _TOKEN = re.compile(r"\[(\d+)\]|([^.\[\]]+)")
@@ -41,41 +46,80 @@ def where_to_loc(where: str) -> list[str | int]:
     return out
 
 
-class FieldError(Exception):
-    """A 422 naming one field; ``loc`` is the full path (``["body", "file"]``)."""
+# -- field errors (422) --------------------------------------------------------------------
+class ServiceFieldError(FieldError):
+    """A field of the request body that the service refuses (the library's errors aside).
 
-    def __init__(self, loc: list[str | int], msg: str, type_: str = "value_error") -> None:
-        super().__init__(msg)
-        self.loc, self.msg, self.type = loc, msg, type_
+    ``where`` is a path into the body as in the library (``"file"``, ``"scene.obstacles"``;
+    ``""`` for the body as a whole); ``type`` is the 422 entry's ``type``.
+    """
+
+    def __init__(self, where: str, message: str, type_: str = "value_error") -> None:
+        super().__init__(where, message)
+        self.type = type_
 
 
-class PlanTimeout(Exception):
-    """The planning deadline passed."""
+class LimitError(ServiceFieldError):
+    """A request past one of the service's size limits (``max_grid_cells``, ...)."""
+
+
+# -- other service errors --------------------------------------------------------------------
+class ServiceError(Exception):
+    """A service error that names no field; ``message`` says what happened."""
 
     def __init__(self, message: str) -> None:
         super().__init__(message)
         self.message = message
 
 
-class ServiceBusy(Exception):
-    """Every planning worker is busy."""
+class NotFound(ServiceError):
+    """An unknown id (404)."""
+
+
+class PlanNotFound(NotFound):
+    """No stored plan with this id."""
+
+    def __init__(self, plan_id: str) -> None:
+        super().__init__(f"no plan with id {plan_id!r}")
+        self.plan_id = plan_id
+
+
+class Conflict(ServiceError):
+    """The request cannot be done in the current state (409)."""
+
+
+class SceneConflict(Conflict):
+    """A stored plan's scene is gone or has changed since the plan was made."""
+
+
+class PlanTimeout(ServiceError):
+    """The planning deadline passed."""
+
+
+class ServiceBusy(ServiceError):
+    """Every planning worker is busy; retry after ``retry_after`` seconds."""
 
     def __init__(self, message: str, retry_after: int) -> None:
         super().__init__(message)
-        self.message, self.retry_after = message, retry_after
+        self.retry_after = retry_after
 
 
+# -- the handlers: the only mapping to HTTP -------------------------------------------------
 def validation_body(loc: list[str | int], msg: str, type_: str = "value_error") -> dict[str, Any]:
     return {"detail": [{"loc": loc, "msg": msg, "type": type_}]}
 
 
-def _library_error(request: Request, exc: Exception) -> JSONResponse:
-    where, message = getattr(exc, "where", ""), getattr(exc, "message", str(exc))
-    return JSONResponse(validation_body(["body", *where_to_loc(where)], message), status_code=422)
-
-
 def _field_error(request: Request, exc: FieldError) -> JSONResponse:
-    return JSONResponse(validation_body(exc.loc, exc.msg, exc.type), status_code=422)
+    body = validation_body(["body", *where_to_loc(exc.where)], exc.message, getattr(exc, "type", "value_error"))
+    return JSONResponse(body, status_code=422)
+
+
+def _not_found(request: Request, exc: NotFound) -> JSONResponse:
+    return JSONResponse({"detail": exc.message}, status_code=404)
+
+
+def _conflict(request: Request, exc: Conflict) -> JSONResponse:
+    return JSONResponse({"detail": exc.message}, status_code=409)
 
 
 def _timeout(request: Request, exc: PlanTimeout) -> JSONResponse:
@@ -88,9 +132,9 @@ def _busy(request: Request, exc: ServiceBusy) -> JSONResponse:
 
 
 def install_handlers(app: FastAPI) -> None:
-    for cls in (RequestError, SceneError, ParamsError, ReplanError, PlanError):
-        app.add_exception_handler(cls, _library_error)
     app.add_exception_handler(FieldError, _field_error)
+    app.add_exception_handler(NotFound, _not_found)
+    app.add_exception_handler(Conflict, _conflict)
     app.add_exception_handler(PlanTimeout, _timeout)
     app.add_exception_handler(ServiceBusy, _busy)
 
@@ -102,9 +146,9 @@ _VALIDATION_REF = {"$ref": "#/components/schemas/HTTPValidationError"}
 def document_error_responses(schema: dict[str, Any]) -> dict[str, Any]:
     """Declare in an OpenAPI document the errors every operation can answer.
 
-    422 (validation, FastAPI's shape) wherever there are parameters or a body, 413 where
-    there is a body, 401 where the optional API key applies. The handlers above and the
-    body limit produce these; FastAPI only declares 422 for bodies it parses itself.
+    422 (validation, FastAPI's shape) wherever there are parameters or a body, 400 and 413
+    where there is a body, 401 where the optional API key applies. The handlers above and
+    the body limit produce these; FastAPI only declares 422 for bodies it parses itself.
     """
     comps = schema.setdefault("components", {}).setdefault("schemas", {})
     comps.setdefault("Message", {"title": "Message", "type": "object", "required": ["detail"],

@@ -7,29 +7,31 @@ Events are plain dicts ``{"type": ..., **data}``. Two kinds of subscriber:
 - ``bus.subscribe(loop)``: an :class:`asyncio.Queue` fed thread-safely on ``loop`` (the
   server-sent-events stream ``GET /api/events`` uses one per browser).
 
-Event types: ``plan_created`` ``{id, scene_id, status, source, parent_id}`` whenever the
-service stores a plan; ``state`` ``{plan_id, scene_id, t, playing, speed, rev}`` whenever
-the viewer's shown plan or playback changes. ``bus.close()`` ends every stream (shutdown).
+Event types: ``plan_created`` ``{id, scene_id, source, parent_id}`` whenever the plan
+service stores a plan (``source``: the page's :data:`CLIENT_HEADER`, else ``"api"``, or
+``"viewer"``); ``state`` ``{reason, plan_id, scene_id, t, t_end, playing, speed, rev}``
+whenever the viewer's shown plan or playback changes. ``bus.close()`` ends every stream
+(shutdown).
 """
 
 from __future__ import annotations
 
 import asyncio
 import logging
+import signal
 import threading
 from collections.abc import Callable
 from typing import Any
 
-from fastapi import Request
-
-__all__ = ["CLIENT_HEADER", "EventBus", "chain_exit_signals", "publish_plan_created"]
+__all__ = ["CLIENT_HEADER", "CLOSED", "QUEUE_MAX", "EventBus", "chain_exit_signals"]
 
 log = logging.getLogger(__name__)
 
 #: Header the page sends with its own plan requests (its tab's id), echoed as ``source``.
 CLIENT_HEADER = "x-camtrack-client"
 CLOSED = {"type": "__closed__"}
-_QUEUE_MAX = 256
+#: Events held for one stream; past it a stalled browser loses its oldest events.
+QUEUE_MAX = 256
 
 
 class EventBus:
@@ -53,7 +55,7 @@ class EventBus:
 
     def subscribe(self, loop: asyncio.AbstractEventLoop | None = None) -> asyncio.Queue:
         loop = loop or asyncio.get_running_loop()
-        q: asyncio.Queue = asyncio.Queue(maxsize=_QUEUE_MAX)
+        q: asyncio.Queue = asyncio.Queue(maxsize=QUEUE_MAX)
         with self._lock:
             self._queues.append((loop, q))
             if self.closed:
@@ -108,16 +110,6 @@ def _offer(q: asyncio.Queue, event: dict) -> None:
     q.put_nowait(event)
 
 
-def publish_plan_created(request: Request, saved: tuple[str, bytes], scene_id: str | None, *,
-                         parent_id: str | None = None) -> None:
-    """Announce a plan the API has just stored (called by ``app/routes/plans.py``)."""
-    bus: EventBus | None = getattr(request.app.state, "events", None)
-    if bus is None:
-        return
-    source = request.headers.get(CLIENT_HEADER) or "api"
-    bus.publish("plan_created", id=saved[0], scene_id=scene_id, source=source[:64], parent_id=parent_id)
-
-
 def chain_exit_signals(bus: EventBus) -> None:
     """On SIGINT / SIGTERM, end the event streams first, then run the handler already installed.
 
@@ -125,8 +117,6 @@ def chain_exit_signals(bus: EventBus) -> None:
     by itself; called from the lifespan (after uvicorn has installed its handlers) this
     lets Ctrl-C stop the server at once. Does nothing off the main thread (TestClient).
     """
-    import signal
-
     if threading.current_thread() is not threading.main_thread():
         return
     for sig in (signal.SIGINT, signal.SIGTERM):

@@ -13,10 +13,9 @@ from typing import Any
 from starlette.exceptions import HTTPException
 from starlette.responses import JSONResponse
 
-from app.errors import FieldError
+from app.errors import LimitError
 from camtrack.params import Params
-from camtrack.scene import SceneError, SceneLimits
-from camtrack.scene.model import count_points
+from camtrack.scene import SceneError, SceneLimits, count_points
 
 __all__ = ["BodyLimitMiddleware", "BodyTooLarge", "check_inline_scene", "limit_params", "scene_limits"]
 
@@ -83,7 +82,7 @@ def scene_limits(settings: Any) -> SceneLimits:
 
 def check_inline_scene(raw: Any, settings: Any) -> None:
     """A plan request's inline ``scene``: count obstacles and vertices in the raw document
-    (before it is parsed); 422 at ``["body", "scene", "obstacles"]`` past a limit."""
+    (before it is parsed); :class:`LimitError` at ``scene.obstacles`` past a limit (422)."""
     if not isinstance(raw, dict) or not isinstance(raw.get("scene"), dict):
         return
     obstacles = raw["scene"].get("obstacles")
@@ -94,22 +93,23 @@ def check_inline_scene(raw: Any, settings: Any) -> None:
         lim.check(obstacles=len(obstacles))
         lim.check(vertices=count_points(obstacles, lim.max_vertices))
     except SceneError as e:
-        raise FieldError(["body", "scene", "obstacles"], e.message) from None
+        raise LimitError("scene.obstacles", e.message) from None
 
 
 def limit_params(params: Params, given: Any, settings: Any) -> Params:
     """Apply ``max_grid_cells`` and ``max_plan_steps`` to a request's resolved params.
 
     ``given`` is the request's raw ``params`` object. A grid or ``max_steps`` past its
-    limit is a 422 naming the field; an unstated ``max_steps`` is lowered to the cap.
+    limit is a :class:`LimitError` naming the field (422); an unstated ``max_steps`` (one
+    not in ``given``) is lowered to the cap.
     """
     gx, gy = params.grid
     if gx * gy > settings.max_grid_cells:
-        raise FieldError(["body", "params", "grid"],
+        raise LimitError("params.grid",
                          f"grid {gx} x {gy} = {gx * gy} cells exceeds the limit of {settings.max_grid_cells} cells")
     if params.max_steps > settings.max_plan_steps:
         if isinstance(given, dict) and "max_steps" in given:
-            raise FieldError(["body", "params", "max_steps"],
+            raise LimitError("params.max_steps",
                              f"max_steps {params.max_steps} exceeds the limit of {settings.max_plan_steps} steps")
         params = replace(params, max_steps=settings.max_plan_steps)
     return params

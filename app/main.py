@@ -17,10 +17,11 @@ from app.catalog import SceneCatalog
 from app.config import Settings
 from app.errors import document_error_responses, install_handlers
 from app.limits import BodyLimitMiddleware
-from app.planning import PlanningPool
 from app.events import EventBus, chain_exit_signals
+from app.planning import PlanningPool
 from app.routes import health, plans, scenes
 from app.routes import viewer as viewer_routes
+from app.service import PlanService
 from app.store import Store
 from app.viewer import Viewer
 from camtrack.bundled import bundled_scenes
@@ -39,22 +40,27 @@ planning passes its deadline (`CAMTRACK_PLAN_DEADLINE_S`).
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
+    """The service: its state on ``app.state`` (``settings``, ``store``, ``pool``, ``catalog``,
+    ``events``, ``service``, ``viewer``), the routers, the error handlers and the body limit."""
     settings = settings or Settings()
     store = Store.open(str(settings.database_url))
     pool = PlanningPool(settings.max_concurrent_plans, settings.plan_deadline_s,
                         grace_s=settings.timeout_grace_s, retry_after_s=settings.retry_after_s)
+    catalog = SceneCatalog(store, bundled_scenes(), settings.scene_cache_size)
+    events = EventBus()
+    service = PlanService(settings, store, catalog, pool, events)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         # compile (or load from numba's cache: ~0.3 s) the planning kernels before serving,
         # so no request waits on a compilation
         await asyncio.to_thread(warm_up)
-        if settings.viewer_enabled:  # the viser 3D viewer, on its own port (app/viewer.py)
-            app.state.viewer = Viewer(settings, store, app.state.catalog, pool, app.state.events)
+        if settings.viewer_enabled:  # the viser 3D viewer, on its own port (app/viewer/)
+            app.state.viewer = Viewer(settings, service, events)
             app.state.viewer.start(asyncio.get_running_loop())
-            chain_exit_signals(app.state.events)
+            chain_exit_signals(events)
         yield
-        app.state.events.close()
+        events.close()
         if app.state.viewer is not None:
             app.state.viewer.stop()
         pool.shutdown()
@@ -64,8 +70,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.store = store
     app.state.pool = pool
-    app.state.catalog = SceneCatalog(store, bundled_scenes(), settings.scene_cache_size)
-    app.state.events = EventBus()
+    app.state.catalog = catalog
+    app.state.events = events
+    app.state.service = service
     app.state.viewer = None
 
     install_handlers(app)

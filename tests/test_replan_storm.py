@@ -105,7 +105,7 @@ class ViserWatcher:
             content = (m.get("updates") or {}).get("_markdown")
         else:
             return
-        # only the status line reads "**<scene>** · plan `<id>` · ..." (viewer.py _sync_gui_plan)
+        # only the status line reads "**<scene>** · plan `<id>` · ..." (app/viewer/gui.py ViewerGui.show_plan)
         if not content or " · plan `" not in content:
             return
         self.status_uuid = self.status_uuid or m.get("uuid")

@@ -26,7 +26,7 @@ def test_api_and_viewer_bind_to_loopback_by_default():
     assert s.host == "127.0.0.1"
     main = (ROOT / "app/__main__.py").read_text()
     assert "host=settings.host" in main
-    viewer = ROOT / "app/viewer.py"
+    viewer = ROOT / "app/viewer/live.py"
     if viewer.exists():  # the viewer binds the same host setting
         assert "host=self.settings.host" in viewer.read_text()
 

@@ -361,7 +361,7 @@ async def _abrupt(server: LiveServer, plans: dict[str, str]) -> dict:
         t_mid = time.monotonic()
         await asyncio.sleep(2.0)
         t1 = time.monotonic()
-    rate, gap = reader.rate(t_mid, t1), reader.max_gap(t_mid, t1)
+    rate = reader.rate(t_mid, t1)
     overall_gap = reader.max_gap(t0, t1)
     left = await asyncio.to_thread(lambda: wait_for(lambda: established_to(vport) in (1, None) and
                                                     (established_to(vport) or 1), 20, what="dead sockets to close"))
@@ -467,7 +467,7 @@ def test_sse_slow_and_vanishing_clients(server: LiveServer, plans: dict[str, str
 
 def test_event_bus_bounds_a_stalled_subscriber() -> None:
     """A real EventBus: a subscriber that never consumes keeps only the newest 256 events."""
-    from app.events import _QUEUE_MAX, EventBus
+    from app.events import QUEUE_MAX, EventBus
 
     async def main() -> None:
         bus = EventBus()
@@ -485,8 +485,8 @@ def test_event_bus_bounds_a_stalled_subscriber() -> None:
                 await asyncio.sleep(0)
         await asyncio.wait_for(task, 10)
         assert got == list(range(2000)), "the live subscriber lost events"
-        assert stalled.qsize() == _QUEUE_MAX
-        kept = [stalled.get_nowait()["n"] for _ in range(_QUEUE_MAX)]
-        assert kept == list(range(2000 - _QUEUE_MAX, 2000)), "the stalled subscriber keeps the newest"
+        assert stalled.qsize() == QUEUE_MAX
+        kept = [stalled.get_nowait()["n"] for _ in range(QUEUE_MAX)]
+        assert kept == list(range(2000 - QUEUE_MAX, 2000)), "the stalled subscriber keeps the newest"
 
     asyncio.run(main())

@@ -14,7 +14,7 @@ from starlette.formparsers import MultiPartException, MultiPartParser
 
 from app.catalog import SCENE_ID_PATTERN, SceneCatalog, bundled_summary, row_summary
 from app.deps import get_catalog, require_api_key
-from app.errors import FieldError
+from app.errors import ServiceFieldError
 from app.limits import scene_limits
 from app.schemas import GeoJSONDocument, Message, SceneDocument, SceneList, ScenePublic, SceneUpload
 from camtrack.scene import Scene, SceneError, SceneLimits, geojson_to_scene, houseexpo_to_scene, parse_scene_bytes
@@ -59,8 +59,8 @@ def _scene_from_json(doc: Any, limits: SceneLimits) -> tuple[Scene, str]:
         return geojson_to_scene(doc, name=name, limits=limits), fmt
     if fmt == "houseexpo":
         return houseexpo_to_scene(doc, limits=limits), fmt
-    raise FieldError(["body"], "expected a camtrack.scene/1 document ('schema' / 'bounds') or a GeoJSON "
-                               "FeatureCollection; upload other formats as multipart/form-data")
+    raise ServiceFieldError("", "expected a camtrack.scene/1 document ('schema' / 'bounds') or a GeoJSON "
+                                "FeatureCollection; upload other formats as multipart/form-data")
 
 
 def _file_format(filename: str, data: bytes) -> str:
@@ -90,7 +90,7 @@ async def _read_upload(request: Request) -> tuple[str, bytes, dict[str, bytes], 
         form = await InMemoryMultiPartParser(request.headers, request.stream(), max_files=16, max_fields=16,
                                              max_part_size=request.app.state.settings.max_body_bytes).parse()
     except MultiPartException as e:
-        raise FieldError(["body"], f"malformed multipart body: {e.message}", "multipart_invalid") from None
+        raise ServiceFieldError("", f"malformed multipart body: {e.message}", "multipart_invalid") from None
     files: list[tuple[str, str, bytes]] = []
     name = None
     for key, value in form.multi_items():
@@ -99,13 +99,13 @@ async def _read_upload(request: Request) -> tuple[str, bytes, dict[str, bytes], 
         elif key == "name":
             name = value or None
     if not files:
-        raise FieldError(["body", "file"], "no file uploaded: send the scene as the form field 'file'")
+        raise ServiceFieldError("file", "no file uploaded: send the scene as the form field 'file'")
     main = [f for f in files if f[0] == "file"]
     if len(main) != 1:
         main = [f for f in files if PurePosixPath(f[1]).suffix.lower() in _SCENE_EXT]
     if len(main) != 1:
-        raise FieldError(["body", "file"], "send exactly one scene file as the form field 'file' "
-                                           "(companion files such as a ROS map image under any other name)")
+        raise ServiceFieldError("file", "send exactly one scene file as the form field 'file' "
+                                        "(companion files such as a ROS map image under any other name)")
     key, filename, data = main[0]
     extra = {fn: d for k, fn, d in files if (k, fn) != (key, filename)}
     return filename, data, extra, name
@@ -140,14 +140,14 @@ async def create_scene(request: Request, response: Response, catalog: SceneCatal
             try:
                 sc = parse_scene_bytes(filename, data, extra_files=extra, limits=limits)
             except SceneError as e:
-                raise FieldError(["body", "file"], f"{e.where}: {e.message}" if e.where else e.message) from None
+                raise ServiceFieldError("file", f"{e.where}: {e.message}" if e.where else e.message) from None
             return sc, _file_format(filename, data)
     elif ctype in _JSON_TYPES or ctype.endswith("+json"):
         body = await request.body()
         try:
             doc = orjson.loads(body)
         except orjson.JSONDecodeError as e:
-            raise FieldError(["body"], f"invalid JSON: {e}", "json_invalid") from None
+            raise ServiceFieldError("", f"invalid JSON: {e}", "json_invalid") from None
         name = None
 
         def parse() -> tuple[Scene, str]:

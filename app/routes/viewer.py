@@ -15,16 +15,17 @@ import time
 from typing import Annotated
 
 import orjson
-from fastapi import APIRouter, HTTPException, Query, Request, Response
+from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response
 from fastapi.responses import FileResponse, StreamingResponse
 from pydantic import BaseModel, Field
 from starlette.concurrency import run_in_threadpool
 
+from app.deps import get_service
 from app.events import CLOSED, EventBus
-from app.routes.plans import PlanId, _plan_scene, _row_or_404
+from app.routes.plans import PlanId
 from app.schemas import Message
+from app.service import PLAN_ID_PATTERN, PlanService
 from app.viewer import Viewer, tour_html
-from camtrack.plan import Plan
 
 router = APIRouter(tags=["viewer"])
 
@@ -39,7 +40,7 @@ class Playback(BaseModel):
 
 
 class Show(BaseModel):
-    plan_id: str = Field(pattern=r"^[A-Za-z0-9_-]{12}$")
+    plan_id: str = Field(pattern=PLAN_ID_PATTERN)
 
 
 def _viewer(request: Request) -> Viewer:
@@ -71,11 +72,7 @@ def viewer_playback(body: Playback, request: Request) -> dict:
 @router.post("/api/viewer/show", summary="Show a stored plan in the viewer (all browsers)",
              responses={404: {"model": Message, "description": "no such plan"}})
 async def viewer_show(body: Show, request: Request) -> dict:
-    v = _viewer(request)
-    try:
-        return await asyncio.wrap_future(v.submit_show(body.plan_id))
-    except KeyError:
-        raise HTTPException(404, f"no plan with id {body.plan_id!r}") from None
+    return await asyncio.wrap_future(_viewer(request).submit_show(body.plan_id))  # unknown: PlanNotFound, 404
 
 
 def _sse(event: dict) -> bytes:
@@ -116,14 +113,11 @@ async def events(request: Request) -> StreamingResponse:
 
 @router.get("/api/plans/{plan_id}/tour.html", summary="The animated tour as a standalone HTML page",
             responses={200: {"content": {"text/html": {}}}, 404: {"description": "no such plan"}})
-async def tour_page(plan_id: PlanId, request: Request,
+async def tour_page(plan_id: PlanId, service: PlanService = Depends(get_service),
                     speed: Annotated[float, Query(gt=0, le=64, description="playback speed (x real time)")] = 4.0,
                     download: bool = True) -> Response:
-    store, catalog = request.app.state.store, request.app.state.catalog
-    row = _row_or_404(store, plan_id)
-    plan = Plan.from_dict(orjson.loads(row.doc))
-    scene = _plan_scene(row, plan, catalog)
-    html = await run_in_threadpool(tour_html, scene, plan, speed=speed)
+    stored = service.load(plan_id)
+    html = await run_in_threadpool(tour_html, stored.require_scene(), stored.plan, speed=speed)
     headers = {"Content-Disposition": f'attachment; filename="tour-{plan_id}.html"'} if download else {}
     return Response(html, media_type="text/html; charset=utf-8", headers=headers)
 
