@@ -1,5 +1,11 @@
 """Request and response models, per direction (``*Create`` in, ``*Public`` out).
 
+The public documents themselves (the scene, its GeoJSON form, the plan request's parts and
+the plan) are the library's models in :mod:`camtrack.documents`; this module adds what only
+the service has: the multipart upload, summaries, the replan body, the service's ids and
+timestamps, health and error bodies. ``ParamsIn``, ``WeightsIn``, ``PlanCreate`` and
+``PlanPublic`` are thin subclasses so that the OpenAPI components keep their names.
+
 Inputs are validated twice: by these models (the shape) and then by the library on the
 raw document (the meaning: bounds, ranges, waypoints in free space), and both answer 422
 in FastAPI's shape. Big outputs (plans) are declared here for OpenAPI but returned as
@@ -8,75 +14,34 @@ pre-serialised orjson bytes, so the 500-sample lists are never re-validated.
 
 from __future__ import annotations
 
-import typing
-from dataclasses import fields as dc_fields
 from datetime import datetime
-from typing import Any, Literal
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, create_model
+from pydantic import BaseModel, ConfigDict, Field
 
-from camtrack.params import Params, Weights
+from camtrack.documents import (GeoJSONDocument, ParamsOverrides, PlanDocument, PlanRequestDocument, Sample,
+                                SceneDocument, Waypoint, WeightsOverrides)
 
-Point = list[float]  # [x, y]
+__all__ = [
+    "GeoJSONDocument", "Health", "Message", "ParamsIn", "PlanCreate", "PlanPage", "PlanPublic", "PlanSummary",
+    "ReplanCreate", "Sample", "SceneDocument", "SceneList", "ScenePublic", "SceneUpload", "ServiceError",
+    "ServiceErrorBody", "WeightsIn",
+]
 
 
 class _In(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
-class _Open(BaseModel):
-    model_config = ConfigDict(extra="allow", allow_inf_nan=False)
+class ParamsIn(ParamsOverrides):  # type: ignore[misc, valid-type]
+    """Planning parameters; omitted fields keep the scene tour's override, else their defaults."""
 
 
-def _optional_model(name: str, cls: type, doc: str) -> type[BaseModel]:
-    """A model with every field of the library dataclass ``cls``, all optional."""
-    hints = typing.get_type_hints(cls)
-    spec: dict[str, Any] = {f.name: (hints[f.name] | None, Field(None, description=f"default {f.default!r}"))
-                            for f in dc_fields(cls)}
-    model = create_model(name, __base__=_In, __doc__=doc, **spec)
-    return model
-
-
-ParamsIn = _optional_model("ParamsIn", Params, "Planning parameters; omitted fields keep their defaults.")
-WeightsIn = _optional_model("WeightsIn", Weights, "Cost weights; omitted fields keep their defaults.")
+class WeightsIn(WeightsOverrides):  # type: ignore[misc, valid-type]
+    """Cost weights; omitted fields keep their defaults."""
 
 
 # -- scenes ------------------------------------------------------------------------
-class ObstacleDoc(_Open):
-    id: str | int | None = None
-    polygon: list[Point]
-    holes: list[list[Point]] = []
-    blocks: Literal["both", "motion", "view"] = "both"
-    height: float | None = None
-    kind: str | None = None
-
-
-class TourDoc(_Open):
-    waypoints: list[Point] = Field(min_length=2)
-    heading_deg: float | None = None
-    params: dict[str, Any] | None = None
-
-
-class SceneDocument(_Open):
-    """A ``camtrack.scene/1`` document."""
-
-    schema_: Literal["camtrack.scene/1"] = Field("camtrack.scene/1", alias="schema")
-    name: str = "untitled"
-    units: str = "m"
-    bounds: list[float] = Field(min_length=4, max_length=4, description="[xmin, ymin, xmax, ymax]")
-    obstacles: list[ObstacleDoc] = []
-    tour: TourDoc | None = None
-    description: str = ""
-
-
-class GeoJSONDocument(_Open):
-    """A GeoJSON FeatureCollection (Polygon / MultiPolygon features; see the spec)."""
-
-    type: Literal["FeatureCollection", "Feature"]
-    features: list[dict[str, Any]] = []
-    bbox: list[float] | None = None
-
-
 class SceneUpload(BaseModel):
     """Multipart form: ``file`` (the scene: ROS YAML, MovingAI .map, HouseExpo / camtrack
     JSON, GeoJSON), companion files under any other name (e.g. the ROS map image), and an
@@ -107,100 +72,35 @@ class SceneList(BaseModel):
 
 
 # -- plans -------------------------------------------------------------------------
-class StartIn(_In):
-    phi_deg: float | None = None
-    l: float | None = None  # noqa: E741
+def _described(model: type[BaseModel], name: str) -> str | None:
+    return model.model_fields[name].description
 
 
-class PlanCreate(_In):
-    """The spec's plan request: exactly one of ``scene_id`` and ``scene``."""
+class PlanCreate(PlanRequestDocument):
+    """The plan request (``camtrack.request/1``): exactly one of ``scene_id`` and ``scene``."""
 
-    scene_id: str | None = None
-    scene: SceneDocument | None = None
-    waypoints: list[Point] | None = None
-    weights: WeightsIn | None = None  # type: ignore[valid-type]
-    params: ParamsIn | None = None  # type: ignore[valid-type]
-    planner: Literal["bfp", "optimal"] | None = None
-    start: StartIn | None = None
+    weights: WeightsIn | None = Field(None, description=_described(PlanRequestDocument, "weights"))
+    params: ParamsIn | None = Field(None, description=_described(PlanRequestDocument, "params"))
 
 
 class ReplanCreate(_In):
     """Replan from ``from_t`` on; ``weights`` / ``params`` merge over the plan's own."""
 
-    from_t: float
-    weights: WeightsIn | None = None  # type: ignore[valid-type]
-    params: ParamsIn | None = None  # type: ignore[valid-type]
-    waypoints: list[Point] | None = Field(None, description="the waypoints still to visit")
+    from_t: float = Field(description="Seconds into the tour; rounded to the nearest sample before the plan's end")
+    weights: WeightsIn | None = Field(None, description="merged over the plan's own weights")
+    params: ParamsIn | None = Field(None, description="merged over the plan's own params; dt cannot change")
+    waypoints: Annotated[list[Waypoint], Field(min_length=1)] | None = Field(
+        None, description="the waypoints still to visit (default: those the guide has not reached)")
 
 
-class TargetState(BaseModel):
-    x: float
-    y: float
-    theta: float
-
-
-class CameraState(BaseModel):
-    x: float
-    y: float
-    heading: float
-    phi: float
-    l: float  # noqa: E741
-    view_angle: float
-
-
-class Sample(BaseModel):
-    t: float
-    target: TargetState
-    camera: CameraState
-
-
-class SceneRef(BaseModel):
-    name: str
-    sha256: str
-
-
-class PlanStatsPublic(_Open):
-    planning_ms: float
-    guide_ms: float
-    tracking_ms: float
-    expanded: int
-    generated: int
-    cost: float
-    camera_path_length: float
-    max_camera_speed: float
-
-
-class FailurePublic(BaseModel):
-    time_index: int
-    t: float
-    reasons: dict[str, int]
-    message: str
-
-
-class ReplannedFrom(BaseModel):
-    plan_id: str
-    from_t: float
-
-
-class PlanPublic(BaseModel):
+class PlanPublic(PlanDocument):
     """A ``camtrack.plan/1`` document plus the service's ``id``, ``scene_id``, ``created_at``."""
 
     model_config = ConfigDict(populate_by_name=True)
 
-    id: str
-    scene_id: str | None
-    created_at: datetime
-    replanned_from: ReplannedFrom | None = None
-    schema_: Literal["camtrack.plan/1"] = Field(alias="schema")
-    status: Literal["ok", "infeasible", "timeout"]
-    planner: str
-    scene: SceneRef
-    waypoints: list[Point]
-    weights: dict[str, float]
-    params: dict[str, Any]
-    samples: list[Sample]
-    stats: PlanStatsPublic
-    failure: FailurePublic | None
+    id: str = Field(description="The plan's id: 12 url-safe characters")
+    scene_id: str | None = Field(description="The stored scene's id; null for a plan of an inline scene")
+    created_at: datetime = Field(description="When the plan was stored (UTC)")
 
 
 class PlanSummary(BaseModel):
