@@ -30,8 +30,10 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, StrictStr, create_model
 
 from camtrack.params import Params, Weights
-from camtrack.plan import PLAN_SCHEMA, PlanStats
+from camtrack.plan import INTERPOLATIONS, PLAN_SCHEMA, STATUSES, PlanStats
+from camtrack.planner import PLANNERS
 from camtrack.scene.model import BLOCKS, SCENE_SCHEMA
+from camtrack.tracking import LEGALITY_MODES
 
 __all__ = [
     "CameraState", "FailureDocument", "FailureReasons", "GeoJSONDocument", "GeoJSONFeature", "ObstacleDocument",
@@ -42,9 +44,7 @@ __all__ = [
 
 #: Name of the request document's schema (the request carries no ``schema`` member).
 REQUEST_SCHEMA = "camtrack.request/1"
-PLANNERS = ("bfp", "optimal")
-STATUSES = ("ok", "infeasible", "timeout")
-LEGALITY_USED = ("on_the_fly", "table")
+LEGALITY_USED = LEGALITY_MODES
 
 # -- scalar types -------------------------------------------------------------------
 #: A finite JSON number (an integer or a float; not a boolean, not a numeric string).
@@ -423,6 +423,9 @@ class PlanDocument(_Open):
     schema_: Literal[PLAN_SCHEMA] = doc_field("The document's schema.", alias="schema")  # type: ignore[valid-type]
     status: Literal[STATUSES] = doc_field("ok, infeasible or timeout.")  # type: ignore[valid-type]
     planner: Literal[PLANNERS] = doc_field("The planner used.")  # type: ignore[valid-type]
+    interpolation: Literal[INTERPOLATIONS] = doc_field(  # type: ignore[valid-type]
+        "How the tour moves between samples: linear (guide and camera positions linear in time, headings "
+        "along the shorter arc). Absent in older documents, where it means linear.", "linear")
     scene: SceneRef = doc_field("The scene planned in.")
     waypoints: list[Waypoint] = doc_field("The tour's waypoints, in order.")
     weights: PlanWeights = doc_field("The weights used.")  # type: ignore[valid-type]

@@ -14,10 +14,12 @@ from camtrack.errors import PlanError
 from camtrack.params import Params, Weights
 from camtrack.tracking.result import SearchFailure
 
-__all__ = ["PLAN_SCHEMA", "STATUSES", "Plan", "PlanError", "PlanStats"]
+__all__ = ["INTERPOLATIONS", "PLAN_SCHEMA", "STATUSES", "Plan", "PlanError", "PlanStats"]
 
 PLAN_SCHEMA = "camtrack.plan/1"
 STATUSES = ("ok", "infeasible", "timeout")
+#: How a plan moves between its samples (see :class:`Plan`).
+INTERPOLATIONS = ("linear",)
 CSV_COLUMNS = ("t", "target_x", "target_y", "target_theta", "camera_x", "camera_y", "camera_heading",
                "camera_phi", "camera_l", "camera_view_angle")
 
@@ -63,6 +65,9 @@ class Plan:
         Camera x, y, heading, phi, l, view_angle.
     stats : PlanStats
     failure : SearchFailure or None
+    interpolation : {"linear"}
+        How the tour moves between samples: ``"linear"``, guide and camera positions
+        linear in time, headings along the shorter arc.
     """
 
     status: str
@@ -77,6 +82,7 @@ class Plan:
     camera: np.ndarray
     stats: PlanStats
     failure: SearchFailure | None = None
+    interpolation: str = "linear"
 
     @property
     def ok(self) -> bool:
@@ -107,6 +113,7 @@ class Plan:
             "schema": PLAN_SCHEMA,
             "status": self.status,
             "planner": self.planner,
+            "interpolation": self.interpolation,
             "scene": {"name": self.scene_name, "sha256": self.scene_sha256},
             "waypoints": self.waypoints.tolist(),
             "weights": self.weights.to_dict(),
@@ -164,8 +171,11 @@ class Plan:
         if isinstance(f, dict):
             failure = SearchFailure(int(f.get("time_index", 0)), float(f.get("t", 0.0)),
                                     dict(f.get("reasons") or {}), str(f.get("message", "")))
+        interpolation = doc.get("interpolation", "linear")
+        if interpolation not in INTERPOLATIONS:
+            raise PlanError("interpolation", f"must be one of {', '.join(INTERPOLATIONS)}, got {interpolation!r}")
         return cls(status, str(doc.get("planner", "bfp")), str(sc.get("name", "")), str(sc.get("sha256", "")),
-                   wps, weights, params, t, target, camera, stats, failure)
+                   wps, weights, params, t, target, camera, stats, failure, interpolation)
 
 
 def _num(v: Any) -> float:
