@@ -18,6 +18,7 @@ from camtrack.replan import replan
 from camtrack.request import PlanRequest
 from camtrack.scene import Obstacle, Scene, Tour
 from camtrack.scene.loaders import load_scene, parse_scene_bytes
+from camtrack.termination import Termination
 from camtrack.validate import ValidationReport, Violation, validate_plan
 
 __all__ = [
@@ -34,6 +35,7 @@ __all__ = [
     "RequestError",
     "Scene",
     "SceneError",
+    "Termination",
     "Tour",
     "ValidationReport",
     "Violation",

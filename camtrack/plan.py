@@ -12,12 +12,11 @@ import numpy as np
 
 from camtrack.errors import PlanError
 from camtrack.params import Params, Weights
-from camtrack.tracking.result import SearchFailure
+from camtrack.tracking.result import STATUSES, SearchFailure
 
 __all__ = ["INTERPOLATIONS", "PLAN_SCHEMA", "STATUSES", "Plan", "PlanError", "PlanStats"]
 
 PLAN_SCHEMA = "camtrack.plan/1"
-STATUSES = ("ok", "infeasible", "timeout")
 #: How a plan moves between its samples (see :class:`Plan`).
 INTERPOLATIONS = ("linear",)
 CSV_COLUMNS = ("t", "target_x", "target_y", "target_theta", "camera_x", "camera_y", "camera_heading",
@@ -51,7 +50,7 @@ class Plan:
 
     Attributes
     ----------
-    status : {"ok", "infeasible", "timeout"}
+    status : {"ok", "infeasible", "timeout", "cancelled"}
     planner : {"bfp", "optimal"}
     scene_name, scene_sha256 : str
     waypoints : ndarray, shape (k, 2)

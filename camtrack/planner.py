@@ -18,6 +18,7 @@ from camtrack.guide import SearchTimeout, plan_guide
 from camtrack.params import Params, Weights
 from camtrack.plan import Plan, PlanStats
 from camtrack.scene import Scene
+from camtrack.termination import Termination
 from camtrack.tracking import (
     SearchFailure,
     SearchResult,
@@ -29,9 +30,16 @@ from camtrack.tracking import (
     view_angles,
 )
 
-__all__ = ["PLANNERS", "legality_mode", "plan_tour", "track", "warm_up"]
+__all__ = ["PLANNERS", "guide_stopped", "legality_mode", "plan_tour", "track", "warm_up"]
 
 PLANNERS = ("bfp", "optimal")
+
+
+def guide_stopped(status: str, time_index: int, t: float) -> SearchFailure:
+    """The failure of a plan stopped (``timeout`` or ``cancelled``) while planning the guide's path."""
+    what = "the planning deadline passed" if status == "timeout" else "planning was cancelled"
+    return SearchFailure(time_index, t, {"collision": 0, "occlusion": 0, "speed": 0, "bounds": 0},
+                         f"{what} while planning the guide's path")
 
 
 def legality_mode(params: Params, planner: str) -> str:
@@ -46,7 +54,7 @@ def legality_mode(params: Params, planner: str) -> str:
     return "on_the_fly" if params.legality == "auto" else params.legality
 
 
-def _search(problem: TrackingProblem, planner: str, start: tuple[float, float] | None, deadline: float | None,
+def _search(problem: TrackingProblem, planner: str, start: tuple[float, float] | None, deadline: Termination,
             progress: Callable[[float], None] | None) -> SearchResult:
     if planner == "bfp":
         return best_first_search(problem, start=start, queue=problem.params.queue, deadline=deadline,
@@ -63,7 +71,7 @@ def track(
     planner: str = "bfp",
     start: tuple[float, float] | None = None,
     initial_heading: float | None = None,
-    deadline: float | None = None,
+    deadline: float | Termination | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> tuple[SearchResult, np.ndarray, PlanStats]:
     """Plan the camera along a given target trajectory: search, smoothing, view angles.
@@ -82,7 +90,7 @@ def track(
     t0 = time.perf_counter()
     mode = legality_mode(params, planner)
     problem = TrackingProblem.build(scene, trajectory, params, weights, legality=mode)
-    res = _search(problem, planner, start, deadline, progress)
+    res = _search(problem, planner, start, Termination.of(deadline), progress)
     t1 = time.perf_counter()
     phi, l = res.phi, res.l
     replaced = 0
@@ -121,7 +129,7 @@ def plan_tour(
     params: Params | None = None,
     planner: str = "bfp",
     start: tuple[float, float] | None = None,
-    deadline: float | None = None,
+    deadline: float | Termination | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> Plan:
     """Plan the guide's path and the camera's tracking motion for a tour.
@@ -136,8 +144,9 @@ def plan_tour(
     planner : {"bfp", "optimal"}
     start : (phi, l), optional
         The camera's initial relative configuration (radians, units).
-    deadline : float, optional
-        ``time.monotonic()`` value; past it the plan ends with status ``timeout``.
+    deadline : float or Termination, optional
+        A ``time.monotonic()`` value or a :class:`camtrack.Termination` (a deadline and a
+        cancellation event); the plan then ends with status ``timeout`` or ``cancelled``.
     progress : callable, optional
         Called with a fraction in [0, 1] during the tracking search.
 
@@ -145,7 +154,7 @@ def plan_tour(
     -------
     Plan
         ``ok``, ``infeasible`` (with the longest feasible prefix and a failure report) or
-        ``timeout``.
+        ``timeout`` / ``cancelled``.
 
     Raises
     ------
@@ -167,20 +176,21 @@ def plan_tour(
         waypoints = scene.tour.waypoints
         if params.guide_heading_deg is None and scene.tour.heading_deg is not None:
             params = replace(params, guide_heading_deg=scene.tour.heading_deg)
+    stop = Termination.of(deadline)
     wps = np.asarray(waypoints, dtype=float).reshape(-1, 2)
     resolved = params.resolved()
     try:
-        guide = plan_guide(scene, wps, params, deadline=deadline)
+        guide = plan_guide(scene, wps, params, deadline=stop)
     except SearchTimeout:
         ms = (time.perf_counter() - t0) * 1e3
-        fail = SearchFailure(0, 0.0, {"collision": 0, "occlusion": 0, "speed": 0, "bounds": 0},
-                             "the planning deadline passed while planning the guide's path")
-        return Plan("timeout", planner, scene.name, scene.sha256, wps, weights, resolved, np.zeros(0),
+        status = stop.reason() or "timeout"
+        fail = guide_stopped(status, 0, 0.0)
+        return Plan(status, planner, scene.name, scene.sha256, wps, weights, resolved, np.zeros(0),
                     np.zeros((0, 3)), np.zeros((0, 6)), PlanStats(planning_ms=ms, guide_ms=ms), fail)
     t1 = time.perf_counter()
     traj = TargetTrajectory(guide.t, guide.xy, guide.theta)
     res, camera, stats = track(scene, traj, weights=weights, params=params, planner=planner, start=start,
-                               deadline=deadline, progress=progress)
+                               deadline=stop, progress=progress)
     m = len(camera)
     target = np.column_stack([guide.xy[:m], guide.theta[:m]])
     t_end = time.perf_counter()

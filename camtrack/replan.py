@@ -19,10 +19,11 @@ from camtrack.errors import ReplanError
 from camtrack.guide import SearchTimeout, plan_guide
 from camtrack.params import Params, Weights
 from camtrack.plan import Plan, PlanStats
-from camtrack.planner import track
+from camtrack.planner import guide_stopped, track
 from camtrack.scene import Scene, SceneError
 from camtrack.scene.waypoints import check_waypoints
-from camtrack.tracking import CostModel, SearchFailure, TargetTrajectory
+from camtrack.termination import Termination
+from camtrack.tracking import CostModel, TargetTrajectory
 from camtrack.validate import validate_plan
 
 __all__ = ["ReplanError", "replan"]
@@ -51,7 +52,7 @@ def replan(
     weights: Weights | None = None,
     params: Params | None = None,
     waypoints: np.ndarray | None = None,
-    deadline: float | None = None,
+    deadline: float | Termination | None = None,
 ) -> Plan:
     """A new plan equal to ``plan`` before ``from_t`` and replanned after it.
 
@@ -67,7 +68,8 @@ def replan(
         New settings (default: the plan's own). ``dt`` cannot change mid-tour.
     waypoints : ndarray, shape (k, 2), optional
         The waypoints still to visit, in order; default: those the guide has not reached.
-    deadline : float, optional
+    deadline : float or Termination, optional
+        As for :func:`camtrack.plan_tour`.
 
     Returns
     -------
@@ -79,6 +81,7 @@ def replan(
         ``from_t`` outside the plan, a changed ``dt``, or a travelled part that breaks the
         new parameters.
     """
+    stop = Termination.of(deadline)
     t0 = time.perf_counter()
     if plan.n < 2:
         raise ReplanError("from_t", "the plan has fewer than 2 samples")
@@ -114,18 +117,18 @@ def replan(
     if len(wps) == 2 and np.hypot(*(wps[1] - wps[0])) < 1e-9:
         raise ReplanError("waypoints", "the guide is already at the last waypoint: nothing left to plan")
     try:
-        guide = plan_guide(scene, wps, params, deadline=deadline, initial_heading=float(g0[2]))
+        guide = plan_guide(scene, wps, params, deadline=stop, initial_heading=float(g0[2]))
     except SearchTimeout:
-        fail = SearchFailure(k0, float(plan.t[k0]), {"collision": 0, "occlusion": 0, "speed": 0, "bounds": 0},
-                             "the planning deadline passed while planning the guide's path")
-        return _join(plan, k0, "timeout", weights, params, np.zeros((0, 3)), np.zeros((0, 6)), PlanStats(), fail,
+        status = stop.reason() or "timeout"
+        return _join(plan, k0, status, weights, params, np.zeros((0, 3)), np.zeros((0, 6)), PlanStats(),
+                     guide_stopped(status, k0, float(plan.t[k0])),
                      scene, tour_wps)
     t1 = time.perf_counter()
     traj = TargetTrajectory(guide.t, guide.xy, guide.theta)
     c0 = plan.camera[k0]
     res, camera, stats = track(scene, traj, weights=weights, params=params, planner=plan.planner,
                                start=(float(c0[3]), float(c0[4])), initial_heading=float(c0[2]),
-                               deadline=deadline)
+                               deadline=stop)
     target = np.column_stack([guide.xy[: len(camera)], guide.theta[: len(camera)]])
     fail = res.failure
     if fail is not None:

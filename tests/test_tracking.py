@@ -211,3 +211,21 @@ def test_deadline_stops_the_search_with_timeout():
     sp, problem, chk, p = _setup(sc, traj)
     res = best_first_search(problem, deadline=0.0)
     assert res.status == "timeout" and res.failure is not None and len(res.phi) < sp.n_t
+
+
+def test_cancel_stops_a_running_plan_quickly():
+    import threading
+    import time
+
+    from camtrack import Termination
+
+    sc = bundled_scene("paper-fig4")
+    cancel = threading.Event()
+    stop = Termination(deadline=time.monotonic() + 60, cancel=cancel)
+    threading.Timer(0.05, cancel.set).start()
+    t0 = time.monotonic()
+    plan = plan_tour(sc, planner="optimal", params=Params(dphi_deg=0.5), deadline=stop)
+    took = time.monotonic() - t0
+    assert plan.status == "cancelled" and "cancelled" in plan.failure.message
+    assert took < 5.0  # the search polls between chunks of a few milliseconds
+    assert Termination(deadline=0.0).reason() == "timeout" and Termination.of(None).reason() is None

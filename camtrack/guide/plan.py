@@ -60,6 +60,7 @@ from camtrack.guide.timing import headings, sample_polyline
 from camtrack.params import Params
 from camtrack.scene.model import Scene
 from camtrack.scene.waypoints import check_waypoints
+from camtrack.termination import Termination
 
 __all__ = ["GuidePath", "plan_guide"]
 
@@ -103,7 +104,7 @@ def plan_guide(
     waypoints: np.ndarray,
     params: Params,
     *,
-    deadline: float | None = None,
+    deadline: float | Termination | None = None,
     initial_heading: float | None = None,
 ) -> GuidePath:
     """Plan the guide's collision-free, time-sampled path through ``waypoints`` in order.
@@ -122,8 +123,9 @@ def plan_guide(
         Uses ``time_step``, ``guide_speed``, ``guide_radius``, ``grid``,
         ``waypoint_tolerance``, ``max_turn_rate_deg``, ``guide_heading_deg`` and
         ``max_steps``.
-    deadline : float, optional
-        A :func:`time.monotonic` value after which planning stops.
+    deadline : float or Termination, optional
+        A :func:`time.monotonic` value, or a :class:`camtrack.Termination`, after which
+        planning stops.
     initial_heading : float, optional
         Heading (radians) of the first sample, e.g. the guide's current heading when a
         tour is replanned mid-way; the heading then turns toward the path direction at

@@ -8,7 +8,6 @@ exact shortcutting (:func:`segments_clear`).
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import shapely
@@ -18,6 +17,7 @@ from camtrack.guide.gridsearch import NoPathError, SearchTimeout, astar_grid
 from camtrack.kernels.edges import AMBIGUOUS, EdgeGrid, clear_grid, near_cells
 from camtrack.params import Params
 from camtrack.scene.model import Scene
+from camtrack.termination import Termination
 
 __all__ = ["RoutePlanner", "clear_centres", "segments_clear"]
 
@@ -121,11 +121,11 @@ class RoutePlanner:
     """The collision-free polyline through a tour's waypoints (stages 1-3 of
     :mod:`camtrack.guide.plan`); grids are built lazily and cached."""
 
-    def __init__(self, scene: Scene, wps: np.ndarray, params: Params, deadline: float | None) -> None:
+    def __init__(self, scene: Scene, wps: np.ndarray, params: Params, deadline: float | Termination | None) -> None:
         self.scene = scene
         self.wps = wps
         self.params = params
-        self.deadline = deadline
+        self.stop = Termination.of(deadline)
         self.geom = _obstacle_geometry(scene)
         self.bounds = tuple(float(v) for v in scene.bounds)
         self.radius = float(params.guide_radius)
@@ -211,7 +211,7 @@ class RoutePlanner:
                     f"guide_radius {self.radius:g}; the grid may be too coarse for this scene",
                 )
         try:
-            gp = astar_grid(self.grid(conservative), ca, cb, deadline=self.deadline)
+            gp = astar_grid(self.grid(conservative), ca, cb, deadline=self.stop.deadline)
         except NoPathError:
             what = "even on the conservative grid" if conservative else f"on the {self.cols} x {self.rows} grid"
             raise GuideError(
@@ -243,8 +243,8 @@ class RoutePlanner:
         return np.asarray(out)
 
     def check_time(self) -> None:
-        if self.deadline is not None and time.monotonic() > self.deadline:
-            raise SearchTimeout("planning the guide's path passed its deadline")
+        if self.stop.done():
+            raise SearchTimeout(f"planning the guide's path stopped: {self.stop.reason()}")
 
     def polyline(self) -> tuple[np.ndarray, np.ndarray]:
         """The polyline (m, 2) and the vertex index of every waypoint (k,)."""

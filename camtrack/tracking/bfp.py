@@ -26,7 +26,6 @@ heap; it hands back to Python to decide configurations at a decision boundary ex
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 
 import numpy as np
@@ -35,6 +34,7 @@ from numba.typed import List
 
 from camtrack.kernels.bfp import BFP_EMPTY, BFP_NEEDS, BFP_PAUSED, SearchOutput, SearchState, bfp_kernel, heap_fill
 from camtrack.kernels.edges import N_REASONS
+from camtrack.termination import Termination
 from camtrack.tracking.problem import TrackingProblem
 from camtrack.tracking.result import SearchResult, search_failure
 from camtrack.tracking.space import TrackingSpace
@@ -57,7 +57,7 @@ def best_first_search(
     *,
     start: tuple[float, float] | None = None,
     queue: str = "two_level",
-    deadline: float | None = None,
+    deadline: float | Termination | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> SearchResult:
     """BFP (figure 2) over the problem's space.
@@ -69,8 +69,9 @@ def best_first_search(
         The initial configuration (any real values, on the grid or not). ``None`` starts
         from every legal configuration of the first slice, cheapest first.
     queue : {"two_level", "single"}
-    deadline : float or None
-        ``time.monotonic()`` value after which the search stops with ``status="timeout"``.
+    deadline : float, Termination or None
+        When to stop (:class:`camtrack.termination.Termination`): past its deadline the
+        search ends with ``status="timeout"``, once cancelled with ``"cancelled"``.
     progress : callable or None
         Called now and then with the fraction of time slices reached.
 
@@ -129,15 +130,15 @@ def best_first_search(
                         cam0x, cam0y, int(i_s), int(j_s), float(sx), float(sy))
     out = SearchOutput(np.zeros((n_t, N_REASONS), dtype=np.int64), np.array([len(heap), 0, generated], dtype=np.int64),
                        np.array([0.0, float(first_node), float("inf")]), np.zeros(10, dtype=np.int64))
-    status, goal, timed_out = _run(problem, heap, two_level, state, out, deadline, progress)
+    status, goal, stopped = _run(problem, heap, two_level, state, out, Termination.of(deadline), progress)
     expanded, generated = int(out.counters[1]), int(out.counters[2])
     checker.counts.evaluated += generated
     deepest_k, deepest_node = int(out.deepest[0]), int(out.deepest[1])
-    if timed_out or status == BFP_EMPTY:
+    if stopped is not None or status == BFP_EMPTY:
         phi, l = _trace(space, parent, deepest_node, phi_s, l_s)
         k = min(deepest_k + 1, n_t - 1)
         rc = {name: int(out.reasons[k, Reason[name.upper()]]) for name in REASONS}
-        status_name = "timeout" if timed_out else "infeasible"
+        status_name = stopped or "infeasible"
         return SearchResult(status_name, phi, l, expanded, generated,
                             search_failure(space, status_name, k, rc, reached=deepest_k))
     phi, l = _trace(space, parent, int(goal), phi_s, l_s)
@@ -147,14 +148,15 @@ def best_first_search(
 
 
 def _run(problem: TrackingProblem, heap, two_level: bool, state: SearchState, out: SearchOutput,
-         deadline: float | None, progress: Callable[[float], None] | None) -> tuple[int, int, bool]:
-    """Drive the compiled loop in chunks: (kernel status, goal node, whether the deadline passed)."""
+         stop: Termination, progress: Callable[[float], None] | None) -> tuple[int, int, str | None]:
+    """Drive the compiled loop in chunks: (kernel status, goal node, why it was stopped or None)."""
     space, checker = problem.space, problem.validity
     args = (problem.track, problem.limits, problem.costs, problem.motion_grid, problem.view_grid, problem.view_all,
             state, out)
     while True:
-        if deadline is not None and time.monotonic() > deadline:
-            return BFP_EMPTY, -1, True
+        reason = stop.reason()
+        if reason is not None:
+            return BFP_EMPTY, -1, reason
         status, goal = bfp_kernel(heap, two_level, CHUNK, *args)
         if status == BFP_NEEDS:  # configurations at a decision boundary: decide them exactly
             nodes = out.need[1 : out.need[0] + 1].copy()
@@ -162,11 +164,11 @@ def _run(problem: TrackingProblem, heap, two_level: bool, state: SearchState, ou
             state.forced[nodes] = checker.compute(kk, space.phi[ii], space.l[jj])
             checker.counts.ambiguous += len(nodes)
             continue
-        if status == BFP_PAUSED:  # the deadline is checked at the top of the loop
+        if status == BFP_PAUSED:  # the termination is checked at the top of the loop
             if progress is not None:
                 progress((int(out.deepest[0]) + 1) / space.n_t)
             continue
-        return status, goal, False
+        return status, goal, None
 
 
 def _trace(space: TrackingSpace, parent: np.ndarray, node: int, phi_s: float, l_s: float) -> tuple[np.ndarray, np.ndarray]:

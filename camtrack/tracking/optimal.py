@@ -50,12 +50,12 @@ which keeps the comparison fair.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 
 import numpy as np
 
 from camtrack.kernels.dp import dp_block
+from camtrack.termination import Termination
 from camtrack.tracking.problem import TrackingProblem
 from camtrack.tracking.result import SearchResult, search_failure
 from camtrack.tracking.space import NEIGHBOUR_OFFSETS, TrackingSpace
@@ -71,9 +71,9 @@ def optimal_search(
     problem: TrackingProblem,
     *,
     start: tuple[float, float] | None = None,
-    deadline: float | None = None,
+    deadline: float | Termination | None = None,
     progress: Callable[[float], None] | None = None,
-    block: int = 64,
+    block: int | None = None,
 ) -> SearchResult:
     """Minimum-cost tracking path over BFP's grid, by forward dynamic programming.
 
@@ -84,14 +84,15 @@ def optimal_search(
     start : (phi, l) or None
         The initial configuration (any real values). ``None``: any legal configuration
         of slice 0 may start, as in BFP.
-    deadline : float or None
-        ``time.monotonic()`` value; checked once per block of slices, past it the search stops
-        with ``status="timeout"``.
+    deadline : float, Termination or None
+        When to stop (:class:`camtrack.termination.Termination`), checked once per block of
+        slices: the search ends with ``status="timeout"`` or ``"cancelled"``.
     progress : callable or None
         Called after every block of slices with the fraction done, and with 1.0 at the end.
-    block : int
+    block : int, optional
         Slices whose legality tables are computed and whose DP steps run together (the
-        deadline is checked between blocks).
+        termination is checked between blocks); default: about 50,000 nodes' worth, at
+        most 64 slices, so a block takes a few milliseconds.
 
     Returns
     -------
@@ -103,9 +104,11 @@ def optimal_search(
     """
     if not isinstance(problem, TrackingProblem):
         raise TypeError("problem must be a TrackingProblem")
+    space, checker = problem.space, problem.validity
+    if block is None:
+        block = max(1, min(64, 50_000 // space.slice_size))
     if block < 1:
         raise ValueError(f"block must be >= 1, got {block}")
-    space, checker = problem.space, problem.validity
     n_t, n_phi, n_l = space.shape
     if n_t < 1:
         raise ValueError("empty trajectory")
@@ -125,9 +128,11 @@ def optimal_search(
     counts = np.array([0, 1], dtype=np.int64)  # reachable nodes processed, transitions evaluated
     k_done = 0  # last slice whose cost-to-come is known
     args = (problem.track, problem.limits, problem.costs, start is not None, sx, sy, back, counts)
+    stop = Termination.of(deadline)
     for k0 in range(1, n_t, block):
-        if deadline is not None and time.monotonic() > deadline:
-            return _partial(space, "timeout", back, c_prev, k_done, phi_s, l_s, None, counts)
+        reason = stop.reason()
+        if reason is not None:
+            return _partial(space, reason, back, c_prev, k_done, phi_s, l_s, None, counts)
         k1 = min(k0 + block, n_t)
         reached = dp_block(k0, k1, c_prev, checker.slice_tables(k0, k1), *args)
         if reached < k1:

@@ -10,9 +10,9 @@ from camtrack.tracking.space import TrackingSpace
 
 __all__ = ["STATUSES", "SearchFailure", "SearchResult", "failure_message", "search_failure"]
 
-#: A search ends ``ok`` (a path to the last slice), ``infeasible`` (none exists on the grid)
-#: or ``timeout`` (the deadline passed first).
-STATUSES = ("ok", "infeasible", "timeout")
+#: A search ends ``ok`` (a path to the last slice), ``infeasible`` (none exists on the grid),
+#: ``timeout`` (the deadline passed first) or ``cancelled`` (its caller stopped it).
+STATUSES = ("ok", "infeasible", "timeout", "cancelled")
 
 _WHY = {
     "collision": "the camera would hit an obstacle",
@@ -85,7 +85,7 @@ def search_failure(space: TrackingSpace, status: str, k: int, reasons: dict[str,
     Parameters
     ----------
     space : TrackingSpace
-    status : {"infeasible", "timeout"}
+    status : {"infeasible", "timeout", "cancelled"}
     k : int
         The first slice not reached.
     reasons : dict
@@ -94,10 +94,10 @@ def search_failure(space: TrackingSpace, status: str, k: int, reasons: dict[str,
         The deepest slice reached (for a timeout's message; default ``k - 1``).
     """
     t = float(space.trajectory.t[k])
-    if status == "timeout":
+    if status in ("timeout", "cancelled"):
         r = k - 1 if reached is None else reached
-        msg = (f"the planning deadline passed with the search at time step {r} "
-               f"(t = {space.trajectory.t[r]:.2f} s)")
+        what = "the planning deadline passed" if status == "timeout" else "planning was cancelled"
+        msg = f"{what} with the search at time step {r} (t = {space.trajectory.t[r]:.2f} s)"
     else:
         msg = failure_message(k, t, reasons)
     return SearchFailure(k, t, reasons, msg)
