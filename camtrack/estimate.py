@@ -1,0 +1,137 @@
+"""The size of a plan's search, estimated from the request alone, before any search.
+
+A tour's guide path is at least as long as the straight lines between its waypoints, so
+the number of time steps is at least ``L / (guide_speed * dt)``; every step holds one
+(phi, l) slice of ``n_phi * n_l`` configurations; the planners keep about
+:data:`BYTES_PER_NODE` bytes per configuration (visited / parent / legality tables / DP
+back-pointers). :func:`check_size` refuses what passes the limits, naming the parameter to
+change and by how much.
+
+Examples
+--------
+>>> import camtrack
+>>> from camtrack.defaults import scene_defaults
+>>> scene = camtrack.bundled_scene("paper-fig4")
+>>> size = estimate(scene, scene.tour.waypoints, scene_defaults(scene))
+>>> size.slice_nodes
+1241
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from camtrack.errors import ParamsError
+from camtrack.params import Params
+from camtrack.scene import Scene
+
+__all__ = ["BYTES_PER_NODE", "SearchSize", "SizeLimits", "check_size", "estimate"]
+
+#: Bytes the planners keep per configuration of the (t, phi, l) grid.
+BYTES_PER_NODE = 8
+
+
+@dataclass(frozen=True)
+class SearchSize:
+    """A search's size.
+
+    Attributes
+    ----------
+    steps : int
+        Time steps, at least (straight lines between the waypoints).
+    n_phi, n_l : int
+        The (phi, l) grid of one time slice.
+    slice_nodes, nodes : int
+        Configurations per slice and in all.
+    memory_bytes : int
+        What the planners' arrays take, about.
+    """
+
+    steps: int
+    n_phi: int
+    n_l: int
+    slice_nodes: int
+    nodes: int
+    memory_bytes: int
+
+
+@dataclass(frozen=True)
+class SizeLimits:
+    """Caps on a search (the service's settings; the command line's defaults)."""
+
+    max_nodes: int = 50_000_000
+    max_memory_bytes: int = 1 << 30
+    max_steps: int = 100_000
+
+
+def grid_shape(params: Params) -> tuple[int, int]:
+    """``(n_phi, n_l)`` exactly as :class:`camtrack.tracking.TrackingSpace` builds them."""
+    k = int(math.floor(params.phi_half_range / params.dphi + 1e-9))
+    n_int = max(1, int(math.ceil((params.l_max - params.l_min) / params.step - 1e-9)))
+    return 2 * k + 1, n_int + 1
+
+
+def estimate(scene: Scene, waypoints: np.ndarray, params: Params) -> SearchSize:
+    """The search size of touring ``waypoints`` in ``scene`` with ``params``.
+
+    Parameters
+    ----------
+    scene : Scene
+    waypoints : ndarray, shape (k, 2)
+    params : Params
+
+    Returns
+    -------
+    SearchSize
+    """
+    wps = np.asarray(waypoints, dtype=float).reshape(-1, 2)
+    length = float(np.hypot(*np.diff(wps, axis=0).T).sum()) if len(wps) > 1 else 0.0
+    steps = 1 + int(math.ceil(length / (params.guide_speed * params.time_step) - 1e-9))
+    n_phi, n_l = grid_shape(params)
+    nodes = steps * n_phi * n_l
+    return SearchSize(steps, n_phi, n_l, n_phi * n_l, nodes, nodes * BYTES_PER_NODE)
+
+
+def check_size(size: SearchSize, params: Params, limits: SizeLimits = SizeLimits()) -> None:
+    """Refuse a search past ``limits``, naming the parameter to change.
+
+    Raises
+    ------
+    ParamsError
+        ``params.max_steps`` / ``params.dt`` when the tour has too many steps,
+        ``params.dphi_deg`` when one slice holds too many configurations, each saying
+        what the estimate is, what the limit is, and the value that would fit.
+    """
+    cap = min(limits.max_steps, params.max_steps)
+    if size.steps > cap:
+        if params.dt is None:  # dt = dp / v_max follows from the grid
+            raise ParamsError("params.dphi_deg", f"the tour needs at least {size.steps} time steps at dt = dp / v_max "
+                                                 f"= {params.time_step:.4g} s (from dphi_deg = {params.dphi_deg:g} and "
+                                                 f"l_max = {params.l_max:g}), more than the limit of {cap}: raise "
+                                                 "dphi_deg, or give dt")
+        raise ParamsError("params.dt", f"the tour needs at least {size.steps} time steps at dt = "
+                                       f"{params.time_step:.4g} s, more than the limit of {cap}: raise dt (or "
+                                       f"shorten the tour)")
+    if size.nodes <= limits.max_nodes and size.memory_bytes <= limits.max_memory_bytes:
+        return
+    allowed = min(limits.max_nodes, limits.max_memory_bytes // BYTES_PER_NODE)
+    per_slice = max(1, allowed // max(size.steps, 1))
+    # the smallest dphi whose slice fits (n_phi * n_l shrinks as dphi grows: double, then bisect)
+    lo, hi = params.dphi_deg, params.dphi_deg
+    while hi < 90 and _slice_nodes(params, hi) > per_slice:
+        lo, hi = hi, min(90.0, hi * 2)
+    for _ in range(40):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if _slice_nodes(params, mid) > per_slice else (lo, mid)
+    raise ParamsError("params.dphi_deg",
+                      f"the search would hold {size.nodes:.3g} configurations ({size.steps} steps x {size.n_phi} x "
+                      f"{size.n_l} per step, about {size.memory_bytes / 2**20:.0f} MiB), over the limit of "
+                      f"{allowed:.3g}: raise dphi_deg (now {params.dphi_deg:g}) to at least {hi:.3g}")
+
+
+def _slice_nodes(params: Params, dphi_deg: float) -> int:
+    n_phi, n_l = grid_shape(replace(params, dphi_deg=dphi_deg))
+    return n_phi * n_l
