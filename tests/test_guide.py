@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import time
 from dataclasses import replace
 
@@ -25,8 +26,7 @@ def scene(bounds, *obstacles) -> Scene:
     return Scene.from_dict({"bounds": list(bounds), "obstacles": list(obstacles)})
 
 
-P = Params(dt=0.5, guide_speed=1.0, guide_radius=0.5, grid=(40, 40), waypoint_tolerance=1.0,
-           max_turn_rate_deg=30.0)
+P = Params(dt=0.5, guide_speed=1.0, guide_radius=0.5, waypoint_tolerance=1.0, max_turn_rate_deg=30.0)
 
 
 def assert_valid(sc: Scene, wps: np.ndarray, gp: GuidePath, params: Params) -> None:
@@ -62,13 +62,21 @@ def assert_valid(sc: Scene, wps: np.ndarray, gp: GuidePath, params: Params) -> N
         hits = np.nonzero(np.all(poly[pos[-1]:] == w, axis=1))[0]
         assert len(hits), f"waypoint {w} is not a polyline vertex"
         pos.append(pos[-1] + int(hits[0]))
-    # samples lie on the polyline (point-to-segment distances in numpy: GEOS divides by
-    # zero on segments of denormal length, which random scenes do produce)
-    a, b = poly[:-1][None], poly[1:][None]
-    ab = b - a
-    u = np.clip(((gp.xy[:, None] - a) * ab).sum(-1) / np.maximum((ab ** 2).sum(-1), 1e-300), 0.0, 1.0)
-    d = np.hypot(*(a + u[..., None] * ab - gp.xy[:, None]).transpose(2, 0, 1)).min(axis=1)
-    assert np.all(d < 1e-9)
+    # every polyline vertex is a sample, in order, and the samples from one vertex to the next
+    # lie on that segment: moving linearly between consecutive samples, the guide stays on the
+    # polyline (point-to-segment distances in numpy: GEOS divides by zero on segments of
+    # denormal length, which random scenes do produce)
+    at = [0]
+    for v in poly[1:]:
+        hits = np.nonzero(np.all(gp.xy[at[-1]:] == v, axis=1))[0]
+        assert len(hits), f"vertex {v} is not a sample"
+        at.append(at[-1] + int(hits[0]))
+    assert at[-1] == gp.n - 1
+    for k in range(len(poly) - 1):
+        pa, ab = poly[k], poly[k + 1] - poly[k]
+        q = gp.xy[at[k]:at[k + 1] + 1]
+        u = np.clip(((q - pa) @ ab) / max(float(ab @ ab), 1e-300), 0.0, 1.0)
+        assert np.all(np.hypot(*(pa + u[:, None] * ab - q).T) < 1e-9)
     # heading: finite, wrapped, rate limited (or fixed)
     assert np.all(np.isfinite(gp.theta)) and np.all(np.abs(gp.theta) <= math.pi)
     if params.guide_heading_deg is None:
@@ -115,15 +123,18 @@ def test_view_only_obstacles_block_the_guide() -> None:
     assert gp.polyline[:, 1].max() >= 15.5 - 1e-9
 
 
-def test_adjacent_cells_clipping_a_corner_fall_back_to_conservative_grid() -> None:
-    # 4 x 4 cells of 1 m; a small square at the shared corner of four free cells: the
-    # diagonal A* path runs through it, so the leg is re-planned conservatively.
+def test_small_pin_on_the_straight_line_is_walked_around_closely() -> None:
+    # a 0.2 m pin on the diagonal: the path bends around its corner, close to the taut string
     sc = scene((0, 0, 4, 4), box("pin", 1.9, 1.9, 2.1, 2.1))
-    params = replace(P, grid=(4, 4), guide_radius=0.1)
+    params = replace(P, guide_radius=0.1)
     wps = np.array([[0.5, 0.5], [3.5, 3.5]])
     gp = plan_guide(sc, wps, params)
     assert_valid(sc, wps, gp, params)
     assert len(gp.polyline) > 2
+    length = np.hypot(*np.diff(gp.polyline, axis=0).T).sum()
+    corner = np.array([1.9, 2.1])  # around the pin's top-left corner (or its mirror image)
+    taut = 2 * math.sqrt(float(np.sum((corner - wps[0]) ** 2)) - 0.1 ** 2) + 0.1 * 0.5  # tangents + a short arc
+    assert taut - 0.05 <= length <= taut + 0.05
 
 
 def test_fixed_heading_honoured() -> None:
@@ -202,7 +213,10 @@ def test_unreachable_waypoint_names_its_index() -> None:
         plan_guide(sc, wps, P)
     assert info.value.where == "waypoints[2]"
     assert "waypoint 2 at [15, 15] cannot be reached from waypoint 1" in str(info.value)
+    assert "no passage joins them, whatever the guide's radius" in str(info.value)
     assert isinstance(info.value, SceneError)
+    with pytest.raises(GuideError, match="no passage joins them"):
+        plan_guide(sc, wps, replace(P, guide_radius=0.0))
 
 
 def test_narrow_gap_unreachable_for_a_wide_guide() -> None:
@@ -211,8 +225,18 @@ def test_narrow_gap_unreachable_for_a_wide_guide() -> None:
     with pytest.raises(GuideError) as info:
         plan_guide(sc, wps, P)  # the gap is 0.8 wide, the guide 1.0
     assert info.value.where == "waypoints[1]"
-    gp = plan_guide(sc, wps, replace(P, guide_radius=0.3, grid=(100, 100)))
+    m = re.search(r"blocked by a passage (\S+) m wide at \[(\S+), (\S+)\]; feasible with guide_radius <= (\S+)$",
+                  info.value.message)
+    assert m, info.value.message
+    width, x, y, fit = (float(v) for v in m.groups())
+    assert width == pytest.approx(0.8, rel=1e-3)
+    assert 9 <= x <= 11 and y == pytest.approx(10.0, abs=1e-3)  # somewhere along the 2 m long gap
+    assert 0.39 <= fit <= 0.4
+    assert_valid(sc, wps, plan_guide(sc, wps, replace(P, guide_radius=fit)), replace(P, guide_radius=fit))
+    gp = plan_guide(sc, wps, replace(P, guide_radius=0.3))
     assert_valid(sc, wps, gp, replace(P, guide_radius=0.3))
+    with pytest.raises(GuideError):
+        plan_guide(sc, wps, replace(P, guide_radius=0.401))
 
 
 @pytest.mark.parametrize("blocks", ["both", "motion", "view"])
@@ -307,10 +331,8 @@ def box_scenes(draw):
     wps = [[draw(st.floats(0, size, allow_nan=False)), draw(st.floats(0, size, allow_nan=False))]
            for _ in range(k)]
     radius = draw(st.sampled_from([0.0, 0.3, 0.5, 1.0]))
-    cells = draw(st.sampled_from([8, 16, 25, 40]))
     heading = draw(st.sampled_from([None, 45.0]))
-    return scene((0, 0, size, size), *obs), np.array(wps), replace(
-        P, guide_radius=radius, grid=(cells, cells), guide_heading_deg=heading)
+    return scene((0, 0, size, size), *obs), np.array(wps), replace(P, guide_radius=radius, guide_heading_deg=heading)
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])

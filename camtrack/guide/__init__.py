@@ -1,12 +1,13 @@
 """The tour guide's path (the paper's "path planning module ... for the target", section 4):
-a collision-free route through the waypoints (:mod:`~camtrack.guide.route`, on the A* of
-:mod:`~camtrack.guide.gridsearch`), sampled in time with headings
+a collision-free route through the waypoints (:mod:`~camtrack.guide.route`: straight legs,
+shortest paths on a visibility graph of the grown obstacles' corners in
+:mod:`~camtrack.guide.search`, the blocking passage named by :mod:`~camtrack.guide.passage`,
+on the per-scene index of :mod:`~camtrack.guide.index`), sampled in time with headings
 (:mod:`~camtrack.guide.timing`), by :func:`plan_guide` (:mod:`~camtrack.guide.plan`)."""
 
 from camtrack.errors import GuideError
-from camtrack.guide.gridsearch import GridPath, GridSearchError, NoPathError, SearchTimeout, astar_grid
+from camtrack.guide.index import segments_clear
 from camtrack.guide.plan import GuidePath, plan_guide
-from camtrack.guide.route import segments_clear
+from camtrack.guide.search import SearchTimeout
 
-__all__ = ["GridPath", "GridSearchError", "GuideError", "GuidePath", "NoPathError", "SearchTimeout", "astar_grid",
-           "plan_guide", "segments_clear"]
+__all__ = ["GuideError", "GuidePath", "SearchTimeout", "plan_guide", "segments_clear"]

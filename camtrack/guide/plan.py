@@ -3,47 +3,40 @@
 The seed paper (Li & Yu 1999, section 4) splits the planner into "a path planning
 module that computes sequences of holonomic motions for the target, and a motion
 tracking module that computes tracking motions for the viewpoint". This module is the
-first part. The guide is a disc of radius ``guide_radius`` moving holonomically; its
-path is planned in three stages:
+first part. The guide is a disc of radius ``guide_radius`` moving holonomically.
 
-1. **Grid.** The workspace ``scene.bounds`` is divided into ``params.grid = (cols,
-   rows)`` cells. A cell is free when its centre lies at least ``guide_radius`` inside
-   the bounds and at least ``guide_radius`` from every obstacle. *Every* obstacle blocks
-   the guide, including view-only ones (a guide standing inside a curtain could never be
-   seen). The free test is exact: a compiled kernel measures each centre's distance to
-   the obstacles' edges (:func:`camtrack.kernels.edges.clear_grid`), and the centres
-   within ``DELTA`` of the decision are decided by ``shapely.distance``.
-2. **Search.** Each waypoint is attached to the nearest free cell that it reaches by an
-   exactly clear straight segment, and :func:`camtrack.guide.gridsearch.astar_grid`
-   (8-connected, octile costs, no corner cutting) joins consecutive waypoints. A leg whose straight
-   segment is already clear skips the search.
-3. **Shortening.** Each leg's cell path (collinear runs merged) is shortened greedily: from
-   the current vertex, jump to the furthest later vertex of the same leg whose segment is
-   exactly clear. Waypoints always stay polyline vertices, so the guide passes through
-   them in order. A segment is *clear* when its distance to the union of all obstacles is
-   ``>= guide_radius`` (``> 0`` when the radius is 0) and both of its end points lie
-   ``guide_radius`` inside the bounds (the bounds are convex, so the swept disc then stays
-   inside). These tests run on exact polygons, vectorised over arrays of LineStrings.
+**Path.** *Every* obstacle blocks the guide, including view-only ones (a guide standing
+inside a curtain could never be seen), and the disc stays inside the bounds. Consecutive
+waypoints are joined by a straight segment when it is clear, otherwise by a shortest path
+around the obstacles grown by the radius (:mod:`camtrack.guide.route`,
+:mod:`camtrack.guide.search`): a visibility graph of the grown obstacles' corners, on exact
+polygon geometry, with no grid (``params.grid`` plays no part). A segment is *clear* when
+its distance to every obstacle is ``>= guide_radius`` (``> 0`` for a zero radius) and both
+of its end points lie ``guide_radius`` inside the bounds; the final polyline is checked so
+with shapely. A leg with no path raises a :class:`GuideError` that names the narrowest
+passage in the way, its width, and a radius that passes (:mod:`camtrack.guide.passage`).
+Whether a leg has a path is decided on the exact geometry, up to passages within a relative
+``5e-6`` (and ``1e-7`` scene units) of the guide's diameter (see :mod:`camtrack.guide.search`
+and :mod:`camtrack.guide.route`): a leg whose narrowest passage is wider gets a path, one
+whose narrowest passage is narrower an error. So the answer does not depend on any grid, and
+a radius smaller by more than that fraction never fails where a larger one passes.
 
-   Segments between adjacent cell centres can clip an obstacle corner (the raster only
-   checks the centres). When a leg cannot be shortened into clear segments the leg is
-   planned again on a *conservative* grid whose centres keep ``guide_radius + half a cell
-   diagonal`` of clearance; there every segment between adjacent centres is clear, so
-   only a leg that has no path on that grid fails, with a :class:`GuideError`.
+Why not a grid: a grid's answer depends on where its cell centres fall (a one-cell aisle
+passes or not with the phase), on its resolution in both directions (finer can fail where
+coarser passes, a smaller radius where a larger one passes) and grows with the map.
 
-**Time.** Samples are evenly spaced in time, ``t_k = k * dt``. Along the polyline the
-guide walks at most ``guide_speed``: each leg between consecutive waypoints of length
-``L_i`` gets ``n_i = ceil(L_i / (guide_speed * dt))`` steps of equal arc length
-``L_i / n_i <= guide_speed * dt`` (the step is shrunk slightly per leg rather than making
-the last step of the tour shorter). Every waypoint is therefore a sample exactly
-(``xy[waypoint_index] == waypoints``) and the last sample is the last waypoint.
+**Time.** Samples are evenly spaced in time, ``t_k = k * dt``. Every vertex of the polyline
+is a sample, and segment ``j`` of length ``L_j`` gets ``n_j = ceil(L_j / (guide_speed *
+dt))`` steps of equal length (:func:`camtrack.guide.timing.sample_polyline`): the guide
+walks at most ``guide_speed``, every waypoint is a sample exactly (``xy[waypoint_index] ==
+waypoints``), the last sample is the last waypoint, and the guide moving linearly between
+consecutive samples (the plan's ``interpolation: "linear"``) stays on the polyline, whose
+segments are clear.
 
 **Heading.** With ``params.guide_heading_deg`` set, the heading is that constant (the
 paper's figures move the guide "sidewise"). Otherwise it follows the direction of the
 polyline segment being walked, rate limited to ``max_turn_rate_deg * dt`` per step; the
 first sample takes the first segment's direction.
-
-The stages live in :mod:`camtrack.guide.route` (1-3) and :mod:`camtrack.guide.timing`.
 """
 
 from __future__ import annotations
@@ -54,7 +47,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from camtrack.errors import GuideError, SceneError
-from camtrack.guide.gridsearch import GridSearchError, SearchTimeout
 from camtrack.guide.route import RoutePlanner
 from camtrack.guide.timing import headings, sample_polyline
 from camtrack.params import Params
@@ -78,12 +70,14 @@ class GuidePath:
     theta : ndarray, shape (N,)
         Guide heading (radians, in ``[-pi, pi)``).
     polyline : ndarray, shape (m, 2)
-        The shortened collision-free path through all waypoints (waypoints are vertices).
+        The collision-free path through all waypoints; waypoints and every other vertex
+        are samples.
     waypoint_index : ndarray of int, shape (k,)
         The sample at each waypoint (``xy[waypoint_index[i]] == waypoints[i]``),
         non-decreasing.
     grid_expanded : int
-        Total A* expansions over all legs.
+        The search work done: nodes the shortest-path searches expanded over all legs
+        (0 when every leg is a straight segment).
     """
 
     t: np.ndarray
@@ -120,9 +114,8 @@ def plan_guide(
         k >= 2 points, each inside the bounds by ``guide_radius`` and at least
         ``guide_radius`` from every obstacle.
     params : Params
-        Uses ``time_step``, ``guide_speed``, ``guide_radius``, ``grid``,
-        ``waypoint_tolerance``, ``max_turn_rate_deg``, ``guide_heading_deg`` and
-        ``max_steps``.
+        Uses ``time_step``, ``guide_speed``, ``guide_radius``, ``max_turn_rate_deg``,
+        ``guide_heading_deg`` and ``max_steps`` (not ``grid``).
     deadline : float or Termination, optional
         A :func:`time.monotonic` value, or a :class:`camtrack.Termination`, after which
         planning stops.
@@ -140,11 +133,14 @@ def plan_guide(
     ------
     GuideError
         ``where = "waypoints[i]"`` for a waypoint outside the bounds, inside or too close
-        to an obstacle, or unreachable from the previous one; ``"waypoints"`` for fewer
-        than 2; ``"params.max_steps"`` for a tour needing more samples than allowed.
+        to an obstacle, or unreachable from the previous one (the message names the
+        passage that blocks it); ``"waypoints"`` for fewer than 2; ``"params.max_steps"``
+        for a tour needing more samples than allowed.
     SearchTimeout
         When ``deadline`` passes.
     """
+    if initial_heading is not None and not math.isfinite(initial_heading):
+        raise GuideError("initial_heading", f"must be finite, got {initial_heading!r}")
     radius = float(params.guide_radius)
     try:
         wps = check_waypoints(scene, waypoints, radius=radius, min_count=2)
@@ -153,20 +149,8 @@ def plan_guide(
     dt = float(params.time_step)
     step = float(params.guide_speed) * dt
     planner = RoutePlanner(scene, wps, params, deadline)
-    try:
-        poly, vidx = planner.polyline()
-    except SearchTimeout:
-        raise
-    except GridSearchError as exc:  # bad grid input: a bug here, report it with context
-        raise GuideError("waypoints", f"grid search failed: {exc}") from exc
+    poly, vidx = planner.polyline()
     s, xy, widx = sample_polyline(poly, vidx, step, int(params.max_steps))
-    xy[widx] = wps  # exact (interp already lands on the vertices)
-    gaps = np.hypot(*(xy[widx] - wps).T)
-    if np.any(gaps > params.waypoint_tolerance) or np.any(np.diff(widx) < 0):
-        i = int(np.argmax(gaps))
-        raise GuideError(f"waypoints[{i}]", f"the sampled path misses waypoint {i} by {gaps[i]:.3g}")
     t = np.arange(len(s)) * dt
-    if initial_heading is not None and not math.isfinite(initial_heading):
-        raise GuideError("initial_heading", f"must be finite, got {initial_heading!r}")
     theta = headings(poly, s, params, dt, initial_heading)
     return GuidePath(t, xy, theta, poly, widx, planner.expanded)

@@ -1,8 +1,29 @@
-"""The guide's route: a collision-free polyline through the tour's waypoints, in order.
+"""The guide's route: a polyline through the tour's waypoints, in order, whose every segment
+keeps the guide's disc clear of every obstacle and inside the bounds.
 
-Stages 1-3 of :mod:`camtrack.guide.plan`: free cells of a workspace grid (exact clearance),
-A* between consecutive waypoints (:func:`camtrack.guide.gridsearch.astar_grid`), and
-exact shortcutting (:func:`segments_clear`).
+Each leg (consecutive waypoints ``a``, ``b``) is, in order of cost:
+
+1. **straight**, when the segment ``a b`` is clear (:meth:`RoutePlanner.straight`);
+2. **searched** (:class:`camtrack.guide.search.Search`) with nodes inside a *region*, a box
+   around ``a`` and ``b`` (half the leg's length, at least four corner radii, beyond them), so
+   that a leg inside one room reads only the corners near it. A path of length ``L`` found
+   inside the region is the shortest of the whole scene when the region holds every point
+   ``x`` with ``|a x| + |x b| <= L`` (an ellipse with foci ``a`` and ``b``: a path that leaves
+   it is longer); otherwise the region takes in that ellipse's bounding box and the search
+   runs again. When the region has no path, the whole scene is searched from ``a`` and from
+   ``b`` in turns until one search ends: a path, or the proof that there is none, at the
+   cost of the smaller of the two sides (a waypoint shut in a small room is found out at
+   once, whatever the size of the map);
+3. **narrowly blocked**: with no path at ``r``, a search at ``r cos(pi / N) - 2 eta`` (whose
+   band ends below ``r``) tells whether the leg is within the first search's band
+   (:mod:`camtrack.guide.search`); if it is, the leg is searched once more with the finer
+   polygon :data:`camtrack.guide.search.SIDES_FINE`;
+4. **blocked**: :func:`camtrack.guide.passage.blocked_error` names the narrowest passage on
+   the way, its width and the largest radius that passes.
+
+The searched legs are coarsened (:func:`camtrack.guide.search.coarsen`) and the whole
+polyline is checked once more, exactly, by :func:`camtrack.guide.index.clear_exact`
+(:func:`camtrack.guide.index.segments_clear` against the obstacles near each segment).
 """
 
 from __future__ import annotations
@@ -10,274 +31,163 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import shapely
 
 from camtrack.errors import GuideError, fmt_point
-from camtrack.guide.gridsearch import NoPathError, SearchTimeout, astar_grid
-from camtrack.kernels.edges import AMBIGUOUS, EdgeGrid, clear_grid, near_cells
+from camtrack.guide.index import GuideIndex, clear_exact, guide_index
+from camtrack.guide.passage import blocked_error
+from camtrack.guide.search import SIDES, SIDES_FINE, Found, Search, SearchTimeout, coarsen, margins
+from camtrack.kernels.guide import AMBIGUOUS, CLEAR, RUNNING, segment_codes
 from camtrack.params import Params
 from camtrack.scene.model import Scene
 from camtrack.termination import Termination
 
-__all__ = ["RoutePlanner", "clear_centres", "segments_clear"]
+__all__ = ["RoutePlanner", "ellipse_box"]
+
+Box = tuple[float, float, float, float]
 
 
-def _obstacle_geometry(scene: Scene) -> shapely.Geometry | None:
-    """Union of every obstacle (all of them block the guide), or None when there are none."""
-    if not scene.obstacles:
-        return None
-    g = scene.any_geometry
-    return None if g.is_empty else g
+def ellipse_box(a: np.ndarray, b: np.ndarray, length: float) -> Box:
+    """Bounding box of the ellipse ``{x : |a x| + |x b| <= length}`` (foci ``a``, ``b``)."""
+    c = (a + b) / 2.0
+    f = float(np.hypot(*(b - a))) / 2.0
+    major = max(length / 2.0, f)
+    minor = math.sqrt(max(major * major - f * f, 0.0))
+    ux, uy = ((b - a) / (2.0 * f)) if f > 0 else (1.0, 0.0)
+    ex = math.sqrt((major * ux) ** 2 + (minor * uy) ** 2)
+    ey = math.sqrt((major * uy) ** 2 + (minor * ux) ** 2)
+    return (c[0] - ex, c[1] - ey, c[0] + ex, c[1] + ey)
 
 
-def segments_clear(
-    geom: shapely.Geometry | None,
-    bounds: tuple[float, float, float, float],
-    radius: float,
-    a: np.ndarray,
-    b: np.ndarray,
-) -> np.ndarray:
-    """Exact clearance test of segments for a disc of ``radius`` swept along them.
-
-    Parameters
-    ----------
-    geom : shapely geometry or None
-        The obstacles (None: no obstacles).
-    bounds : (xmin, ymin, xmax, ymax)
-    radius : float
-    a, b : ndarray, shape (n, 2)
-        Segment end points (``a[i] == b[i]`` tests a point).
-
-    Returns
-    -------
-    ndarray of bool, shape (n,)
-        True where the segment's distance to ``geom`` is ``>= radius`` (``> 0`` for a
-        zero radius) and both end points lie ``radius`` inside ``bounds``.
-    """
-    a = np.asarray(a, dtype=float).reshape(-1, 2)
-    b = np.asarray(b, dtype=float).reshape(-1, 2)
-    xmin, ymin, xmax, ymax = bounds
-    ends = np.concatenate([a, b], axis=1)  # (n, 4)
-    ok = (
-        (ends[:, 0::2] >= xmin + radius).all(axis=1)
-        & (ends[:, 0::2] <= xmax - radius).all(axis=1)
-        & (ends[:, 1::2] >= ymin + radius).all(axis=1)
-        & (ends[:, 1::2] <= ymax - radius).all(axis=1)
-    )
-    if geom is None or not ok.any():
-        return ok
-    idx = np.nonzero(ok)[0]
-    same = np.all(a[idx] == b[idx], axis=1)
-    shapes = np.empty(len(idx), dtype=object)
-    if same.any():
-        shapes[same] = shapely.points(a[idx[same]])
-    if (~same).any():
-        shapes[~same] = shapely.linestrings(np.stack([a[idx[~same]], b[idx[~same]]], axis=1))
-    d = shapely.distance(geom, shapes)
-    ok[idx] = d >= radius if radius > 0 else d > 0
-    return ok
+def _clip(box: Box, bounds: Box) -> Box:
+    return (max(box[0], bounds[0]), max(box[1], bounds[1]), min(box[2], bounds[2]), min(box[3], bounds[3]))
 
 
-def clear_centres(
-    geom: shapely.Geometry | None,
-    grid: EdgeGrid,
-    bounds: tuple[float, float, float, float],
-    margin: float,
-    clearance: float,
-    cols: int,
-    rows: int,
-) -> np.ndarray:
-    """Free cells of the workspace grid: centres ``margin`` inside the bounds and
-    ``clearance`` from ``geom``, whose edges ``grid`` holds.
-
-    Returns
-    -------
-    ndarray of bool, shape (rows, cols)
-        Row 0 is the bottom row (``y = ymin + cell_height / 2``).
-    """
-    xmin, ymin, xmax, ymax = bounds
-    cw, ch = (xmax - xmin) / cols, (ymax - ymin) / rows
-    xs = xmin + (np.arange(cols) + 0.5) * cw
-    ys = ymin + (np.arange(rows) + 0.5) * ch
-    free = (
-        ((ys >= ymin + margin) & (ys <= ymax - margin))[:, None]
-        & ((xs >= xmin + margin) & (xs <= xmax - margin))[None, :]
-    )
-    if geom is None or not free.any():
-        return free
-    # Exact edge geometry in a compiled kernel; centres within DELTA of the decision
-    # (distance == clearance, or on a boundary) are decided by shapely.
-    codes = clear_grid(xs, ys, float(clearance), near_cells(grid, clearance), grid)
-    r_amb, c_amb = np.nonzero((codes == AMBIGUOUS) & free)
-    if len(r_amb):
-        pts = shapely.points(xs[c_amb], ys[r_amb])
-        hit = shapely.distance(geom, pts) < clearance if clearance > 0 else shapely.intersects(geom, pts)
-        codes[r_amb, c_amb] = hit.astype(np.uint8)
-    free &= codes == 0
-    return free
+def _covers(outer: Box, inner: Box) -> bool:
+    return outer[0] <= inner[0] and outer[1] <= inner[1] and outer[2] >= inner[2] and outer[3] >= inner[3]
 
 
 class RoutePlanner:
-    """The collision-free polyline through a tour's waypoints (stages 1-3 of
-    :mod:`camtrack.guide.plan`); grids are built lazily and cached."""
+    """The route through a tour's waypoints (see the module docstring).
+
+    Attributes
+    ----------
+    expanded : int
+        Nodes expanded by every search so far (the guide's ``grid_expanded``).
+    """
 
     def __init__(self, scene: Scene, wps: np.ndarray, params: Params, deadline: float | Termination | None) -> None:
         self.scene = scene
         self.wps = wps
-        self.params = params
-        self.stop = Termination.of(deadline)
-        self.geom = _obstacle_geometry(scene)
-        self.bounds = tuple(float(v) for v in scene.bounds)
+        self.index: GuideIndex = guide_index(scene)
         self.radius = float(params.guide_radius)
-        self.cols, self.rows = (int(v) for v in params.grid)
-        xmin, ymin, xmax, ymax = self.bounds
-        self.cw = (xmax - xmin) / self.cols
-        self.ch = (ymax - ymin) / self.rows
+        self.stop = Termination.of(deadline)
         self.expanded = 0
-        self._grids: dict[bool, np.ndarray] = {}
-        self._cells: dict[tuple[bool, int], tuple[int, int] | None] = {}
-
-    # -- grids -----------------------------------------------------------------
-    def grid(self, conservative: bool) -> np.ndarray:
-        if conservative not in self._grids:
-            clearance = self.radius + (0.5 * math.hypot(self.cw, self.ch) if conservative else 0.0)
-            self._grids[conservative] = clear_centres(
-                self.geom, self.scene.edge_grid("any"), self.bounds, self.radius, clearance, self.cols, self.rows
-            )
-        return self._grids[conservative]
-
-    def centres(self, cells: np.ndarray) -> np.ndarray:
-        """Cell ``(row, col)`` array (n, 2) to centre coordinates (n, 2)."""
-        xmin, ymin = self.bounds[0], self.bounds[1]
-        return np.stack([xmin + (cells[:, 1] + 0.5) * self.cw, ymin + (cells[:, 0] + 0.5) * self.ch], axis=1)
-
-    def clear(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        return segments_clear(self.geom, self.bounds, self.radius, a, b)
-
-    def attach(self, i: int, conservative: bool) -> tuple[int, int] | None:
-        """The nearest free cell that waypoint ``i`` reaches by a clear straight segment."""
-        key = (conservative, i)
-        if key in self._cells:
-            return self._cells[key]
-        grid = self.grid(conservative)
-        p = self.wps[i]
-        xmin, ymin = self.bounds[0], self.bounds[1]
-        c0 = min(max(int(math.floor((p[0] - xmin) / self.cw)), 0), self.cols - 1)
-        r0 = min(max(int(math.floor((p[1] - ymin) / self.ch)), 0), self.rows - 1)
-        found: tuple[int, int] | None = None
-        reach = 1
-        step = min(self.cw, self.ch)
-        while True:
-            rs = slice(max(r0 - reach, 0), min(r0 + reach + 1, self.rows))
-            cs = slice(max(c0 - reach, 0), min(c0 + reach + 1, self.cols))
-            rr, cc = np.nonzero(grid[rs, cs])
-            if len(rr):
-                cells = np.stack([rr + rs.start, cc + cs.start], axis=1)
-                ctr = self.centres(cells)
-                dist = np.hypot(ctr[:, 0] - p[0], ctr[:, 1] - p[1])
-                order = np.argsort(dist, kind="stable")
-                ok = self.clear(np.broadcast_to(p, ctr.shape), ctr)[order]
-                if ok.any():
-                    j = order[int(np.argmax(ok))]
-                    # cells beyond the window lie >= (reach + 0.5) cells from p
-                    if dist[j] <= (reach + 0.5) * step or reach >= max(self.rows, self.cols):
-                        found = (int(cells[j, 0]), int(cells[j, 1]))
-                        break
-            if reach >= max(self.rows, self.cols):
-                break
-            reach *= 2
-        self._cells[key] = found
-        return found
-
-    # -- legs ------------------------------------------------------------------
-    def leg(self, i: int, conservative: bool) -> np.ndarray | None:
-        """Vertices (m, 2) of a clear path from waypoint ``i`` to ``i + 1``, or None
-        when the grid path cannot be shortened into clear segments.
-
-        Raises
-        ------
-        GuideError
-            For a waypoint that attaches to no cell, or a leg with no grid path.
-        """
-        a, b = self.wps[i], self.wps[i + 1]
-        ca = self.attach(i, conservative)
-        cb = self.attach(i + 1, conservative)
-        for j, c in ((i, ca), (i + 1, cb)):
-            if c is None:
-                raise GuideError(
-                    f"waypoints[{j}]",
-                    f"waypoint {j} at {fmt_point(self.wps[j])} reaches no free cell of the "
-                    f"{self.cols} x {self.rows} grid by a straight segment clear by "
-                    f"guide_radius {self.radius:g}; the grid may be too coarse for this scene",
-                )
-        try:
-            gp = astar_grid(self.grid(conservative), ca, cb, deadline=self.stop.deadline)
-        except NoPathError:
-            what = "even on the conservative grid" if conservative else f"on the {self.cols} x {self.rows} grid"
-            raise GuideError(
-                f"waypoints[{i + 1}]",
-                f"waypoint {i + 1} at {fmt_point(b)} cannot be reached from waypoint {i} at {fmt_point(a)}: "
-                f"no collision-free path for a guide of radius {self.radius:g} {what}",
-            ) from None
-        self.expanded += gp.expanded
-        cells = gp.cells
-        if len(cells) > 2:  # keep only the cells where the direction changes
-            d = np.diff(cells, axis=0)
-            turn = np.any(d[1:] != d[:-1], axis=1)
-            cells = np.concatenate([cells[:1], cells[1:-1][turn], cells[-1:]])
-        verts = np.concatenate([a[None, :], self.centres(cells), b[None, :]])
-        return self.shorten(verts)
-
-    def shorten(self, verts: np.ndarray) -> np.ndarray | None:
-        """Greedy furthest-visible shortcutting; None if some vertex sees no later one."""
-        out = [verts[0]]
-        k = 0
-        m = len(verts) - 1
-        while k < m:
-            cand = verts[k + 1 :]
-            ok = self.clear(np.broadcast_to(verts[k], cand.shape), cand)
-            if not ok.any():
-                return None
-            k = k + 1 + int(np.nonzero(ok)[0][-1])
-            out.append(verts[k])
-        return np.asarray(out)
 
     def check_time(self) -> None:
         if self.stop.done():
             raise SearchTimeout(f"planning the guide's path stopped: {self.stop.reason()}")
 
+    def connect(self, a: np.ndarray, b: np.ndarray, radius: float, sides: int = SIDES) -> np.ndarray | None:
+        """Vertices (m, 2) of a clear path from ``a`` to ``b`` for ``radius`` with polygons of
+        ``sides`` vertices, or None when the search finds none (step 2 of the module
+        docstring)."""
+        bounds = self.index.bounds
+        eta, _ = margins(self.index)
+        rad = (radius + eta) / math.cos(math.pi / sides)
+        margin = max(0.5 * float(np.hypot(*(b - a))), 4.0 * rad)
+        region = _clip((min(a[0], b[0]) - margin, min(a[1], b[1]) - margin,
+                        max(a[0], b[0]) + margin, max(a[1], b[1]) + margin), bounds)
+        while True:
+            search = Search(self.index, a, b, radius, region, sides)
+            search.run(self.stop)
+            self.expanded += search.expanded
+            found = search.found()
+            if found is None:
+                break
+            need = _clip(ellipse_box(a, b, found.length), bounds)
+            if _covers(region, need):
+                return coarsen(self.index, found, radius)
+            region = (min(region[0], need[0]), min(region[1], need[1]),
+                      max(region[2], need[2]), max(region[3], need[3]))
+        if _covers(region, bounds):
+            return None
+        found = self._both_ways(a, b, radius, sides)
+        return None if found is None else coarsen(self.index, found, radius)
+
+    def _both_ways(self, a: np.ndarray, b: np.ndarray, radius: float, sides: int) -> Found | None:
+        """Search the whole scene from ``a`` and from ``b`` in turns until one ends: a path,
+        or the proof that there is none at the cost of the smaller side."""
+        ways = (Search(self.index, a, b, radius, self.index.bounds, sides),
+                Search(self.index, b, a, radius, self.index.bounds, sides))
+        while all(w.status == RUNNING for w in ways):
+            for w in ways:
+                if w.run(self.stop, chunks=1) != RUNNING:
+                    break
+        self.expanded += sum(w.expanded for w in ways)
+        fwd, bwd = ways[0].found(), ways[1].found()
+        if fwd is not None:
+            return fwd
+        return None if bwd is None else Found(bwd.xy[::-1].copy(), bwd.corner[::-1].copy(), bwd.length)
+
+    def leg(self, i: int) -> np.ndarray:
+        """Vertices (m, 2) of a clear path from waypoint ``i`` to ``i + 1``.
+
+        Raises
+        ------
+        GuideError
+            When there is none (:func:`camtrack.guide.passage.blocked_error`).
+        """
+        a, b = self.wps[i], self.wps[i + 1]
+        path = self.connect(a, b, self.radius)
+        if path is not None:
+            return path
+        eta, _ = margins(self.index)
+        # the first search's band at this radius ends below r: no path there means none at r
+        below = self.radius * math.cos(math.pi / SIDES) - 2.0 * eta
+        bracket = (0.0, self.radius)
+        if below > 0:
+            if self.connect(a, b, below) is None:
+                bracket = (0.0, below)
+            else:
+                path = self.connect(a, b, self.radius, SIDES_FINE)
+                bracket = (below, self.radius)
+        if path is not None:
+            return path
+        raise blocked_error(self.index, self.scene.units, self.wps, i, self.radius,
+                            lambda rho: self.connect(a, b, rho), self.stop, bracket)
+
+    def straight(self) -> np.ndarray:
+        """Whether each leg's straight segment is clear (k - 1,): decided by the compiled test,
+        and by :func:`camtrack.guide.index.clear_exact` where that one leaves it undecided
+        (the waypoints lie ``radius`` inside the bounds, so every segment between them does)."""
+        a, b = self.wps[:-1], self.wps[1:]
+        stamp = np.zeros(max(self.index.n_edges, 1), np.int64)
+        codes = segment_codes(a, b, self.radius, margins(self.index)[1], self.index.grid, stamp, 1)
+        out = codes == CLEAR
+        unsure = np.nonzero(codes == AMBIGUOUS)[0]
+        if len(unsure):
+            out[unsure] = clear_exact(self.index, self.radius, a[unsure], b[unsure])
+        return out
+
     def polyline(self) -> tuple[np.ndarray, np.ndarray]:
         """The polyline (m, 2) and the vertex index of every waypoint (k,)."""
         wps = self.wps
-        direct = self.clear(wps[:-1], wps[1:])
+        direct = self.straight()
         parts = [wps[:1]]
         vidx = [0]
         count = 1
         for i in range(len(wps) - 1):
             self.check_time()
-            if direct[i]:
-                leg = wps[i : i + 2]
-            else:
-                leg = self.leg(i, conservative=False)
-                if leg is None:
-                    leg = self.leg(i, conservative=True)
-                if leg is None:  # cannot happen: adjacent conservative centres are clear
-                    raise GuideError(
-                        f"waypoints[{i + 1}]",
-                        f"waypoint {i + 1} at {fmt_point(wps[i + 1])} cannot be reached from waypoint {i}: "
-                        "no grid path could be made exactly clear of the obstacles",
-                    )
+            leg = wps[i:i + 2] if direct[i] else self.leg(i)
             parts.append(leg[1:])
             count += len(leg) - 1
             vidx.append(count - 1)
         poly = np.concatenate(parts)
-        # Final exact check of every segment (the legs were built from clear segments).
-        bad = np.nonzero(~self.clear(poly[:-1], poly[1:]))[0]
-        if len(bad):
+        bad = np.nonzero(~clear_exact(self.index, self.radius, poly[:-1], poly[1:]))[0]
+        if len(bad):  # the search's own test is stricter than this one: a fault, say where
             j = int(bad[0])
             leg_i = int(np.searchsorted(np.asarray(vidx), j, side="right")) - 1
-            raise GuideError(
-                f"waypoints[{leg_i + 1}]",
-                f"segment {j} of the leg from waypoint {leg_i} to {leg_i + 1} is not clear of the obstacles",
-            )
+            raise GuideError(f"waypoints[{leg_i + 1}]",
+                             f"segment {j} of the planned path ({fmt_point(poly[j])} to {fmt_point(poly[j + 1])}), on "
+                             f"the leg from waypoint {leg_i} to {leg_i + 1}, failed the exact clearance check")
         return poly, np.asarray(vidx, dtype=np.int64)

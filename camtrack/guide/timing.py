@@ -1,5 +1,5 @@
-"""The guide's timing: evenly spaced samples along the route, and headings (see
-:mod:`camtrack.guide.plan`, "Time" and "Heading")."""
+"""The guide's timing: evenly spaced samples along the route, every vertex one of them, and
+headings (see :mod:`camtrack.guide.plan`, "Time" and "Heading")."""
 
 from __future__ import annotations
 
@@ -13,15 +13,44 @@ from camtrack.params import Params
 __all__ = ["headings", "sample_polyline", "wrap_heading"]
 
 
-def sample_polyline(poly: np.ndarray, vidx: np.ndarray, step: float, max_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Arc-length samples: returns (s (N,), xy (N, 2), waypoint sample index (k,))."""
-    seg = np.hypot(*np.diff(poly, axis=0).T)
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    s_wp = cum[vidx]
-    legs = np.diff(s_wp)
-    # n_i = ceil(L_i / step) without adding a step for round-off when L_i is a multiple
-    n = np.ceil(legs / step * (1.0 - 1e-12)).astype(np.int64)
-    n[legs <= 0] = 0
+def sample_polyline(poly: np.ndarray, vidx: np.ndarray, step: float,
+                    max_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Samples along the polyline, every vertex one of them.
+
+    Segment ``j`` of length ``L_j`` gets ``n_j = ceil(L_j / step)`` steps of equal length
+    ``L_j / n_j <= step`` (none when ``L_j = 0``), so the guide never walks faster than
+    ``step`` per sample and, moving linearly between consecutive samples, stays on the
+    polyline.
+
+    Parameters
+    ----------
+    poly : ndarray, shape (m, 2)
+    vidx : ndarray of int, shape (k,)
+        The vertex of each waypoint.
+    step : float
+        ``guide_speed * dt``.
+    max_steps : int
+        Most samples allowed.
+
+    Returns
+    -------
+    s : ndarray, shape (N,)
+        Arc length of every sample (exactly the cumulative length at a vertex).
+    xy : ndarray, shape (N, 2)
+        The samples; a vertex's sample is the vertex itself.
+    widx : ndarray of int, shape (k,)
+        The sample of each waypoint.
+
+    Raises
+    ------
+    GuideError
+        ``params.max_steps`` when more than ``max_steps`` samples are needed.
+    """
+    cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(poly, axis=0).T))])
+    seg = np.diff(cum)
+    # n_j = ceil(L_j / step) without adding a step for round-off when L_j is a multiple
+    n = np.ceil(seg / step * (1.0 - 1e-12)).astype(np.int64)
+    n[seg <= 0] = 0
     total = 1 + int(n.sum())
     if total > max_steps:
         raise GuideError(
@@ -29,14 +58,13 @@ def sample_polyline(poly: np.ndarray, vidx: np.ndarray, step: float, max_steps: 
             f"the tour is {cum[-1]:.6g} long and needs {total} samples at guide_speed * dt = {step:g} "
             f"per step, more than max_steps = {max_steps}",
         )
-    leg_of = np.repeat(np.arange(len(legs)), n)
-    start = np.concatenate([[0], np.cumsum(n)[:-1]])
-    j = np.arange(total - 1) - start[leg_of]
-    frac = j / np.maximum(n[leg_of], 1)
-    s = np.concatenate([s_wp[leg_of] + frac * legs[leg_of], [cum[-1]]])
-    widx = np.concatenate([[0], np.cumsum(n)])
+    seg_of = np.repeat(np.arange(len(seg)), n)
+    first = np.concatenate([[0], np.cumsum(n)])  # sample index of every vertex
+    frac = (np.arange(total - 1) - first[seg_of]) / np.maximum(n[seg_of], 1)
+    s = np.concatenate([cum[seg_of] + frac * seg[seg_of], [cum[-1]]])
+    # at a vertex s is its cumulative length exactly, and interp returns the vertex itself
     xy = np.stack([np.interp(s, cum, poly[:, 0]), np.interp(s, cum, poly[:, 1])], axis=1)
-    return s, xy, widx
+    return s, xy, first[np.asarray(vidx)]
 
 
 def headings(
