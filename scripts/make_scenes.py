@@ -200,6 +200,7 @@ def westport_scene() -> dict:
     src = ROOT / "tests" / "data" / "wrld_westport_house" / "westport-house-floor-gf.geojson"
     scene = load_scene(src)
     doc = scene.to_dict()
+    doc.pop("import", None)  # the scene as bundled before imports kept a summary: unchanged
     doc["name"] = "Westport House (imported)"
     doc["description"] = ("A real floor plan imported from GeoJSON: WRLD's Westport House ground floor "
                           "(wrld3d/wrld-indoor-maps-api, CC-BY-4.0), a tour of the great hall.")
@@ -209,6 +210,60 @@ def westport_scene() -> dict:
         "params": {"l_min": 2.0, "l0": 4.0, "l_max": 8.0, "v_max": 2.0, "camera_radius": 0.25,
                    "guide_radius": 0.3, "must_see_width": 0.6, "waypoint_tolerance": 0.5},
     }
+    return doc
+
+
+# ---------------------------------------------------------------------- imported real maps
+#: Imported real maps: id -> (source file under tests/data, name, description, source and licence, tour).
+#: Tours: 5-8 waypoints in open floor, each at least 1 m from every obstacle, through the
+#: doors and corridors a visitor would take; no camera parameter overrides (the camera's
+#: defaults follow the scene's scale).
+REAL_MAPS = {
+    "aws-house": (
+        "ros_maps/aws_small_house/map.yaml", "Small house (imported)",
+        "A real house floor: the ROS occupancy map of AWS RoboMaker's small house world (a living room, "
+        "kitchen and bedrooms with their furniture), imported from map_server YAML + PGM at 0.05 m/px. The "
+        "tour goes from the west room through the hall to the east room.",
+        "aws-robotics/aws-robomaker-small-house-world @ dd44be6205b2, maps/turtlebot3_waffle_pi (MIT-0)",
+        [[-4.5, -4.0], [-6.0, 0.0], [-2.5, -1.0], [0.0, 2.0], [1.5, 4.0], [3.5, 0.0], [6.5, -2.0]]),
+    "aws-warehouse": (
+        "ros_maps/aws_small_warehouse/map.yaml", "Small warehouse (imported)",
+        "A real warehouse: the ROS occupancy map of AWS RoboMaker's small warehouse world (shelving rows, "
+        "loading bays along the south wall, pallets and offices), imported at 0.02 m/px. The tour visits "
+        "two loading bays, crosses the open floor and walks up a shelving aisle.",
+        "aws-robotics/aws-robomaker-small-warehouse-world @ 3c23a698bf0b, maps/002 (MIT-0)",
+        [[-6.5, -6.0], [-3.5, -8.5], [1.0, -8.5], [4.0, -4.0], [8.0, 0.5], [0.5, 2.5], [-2.0, -2.0]]),
+    "aws-bookstore": (
+        "ros_maps/aws_bookstore/map.yaml", "Bookstore (imported)",
+        "A real public building: the ROS occupancy map of AWS RoboMaker's bookstore world (bookshelves, "
+        "tables, a round reading corner), imported at 0.05 m/px. The tour walks the aisles between the "
+        "shelves from the reading tables to the till.",
+        "aws-robotics/aws-robomaker-bookstore-world @ ed542eb41809, maps/turtlebot3_waffle_pi (MIT-0)",
+        [[-3.0, 5.5], [0.5, 2.5], [5.5, 1.0], [3.0, -3.0], [-0.75, -0.75], [-4.5, -3.0]]),
+    "houseexpo-home": (
+        "houseexpo/house_expo_room_0000.json", "HouseExpo home (imported)",
+        "A real home floor plan from the HouseExpo set (plan 0004d52d1aeeb8ae6de39d6bd993e992: storage, "
+        "bedroom and rooms), imported from its HouseExpo JSON. The tour walks through the doors from the "
+        "south-west room to the north room and into the south-east room.",
+        "ExistentialRobotics/erl_geometry @ 2c10438596c9, data/ (TeaganLi/HouseExpo; MIT)",
+        [[1.5, 1.5], [4.0, 3.0], [6.5, 4.5], [6.5, 7.0], [9.0, 4.5], [8.0, 1.5], [6.5, 2.0]]),
+}
+
+
+def real_scene(sid: str) -> dict:
+    """An imported real map (:data:`REAL_MAPS`) with its default tour, checked: every
+    waypoint at least 1 m from every obstacle and the guide able to walk the tour."""
+    from camtrack import Params
+    from camtrack.guide import plan_guide
+    from camtrack.scene.loaders import load_scene
+    from camtrack.scene.waypoints import check_waypoints
+
+    rel, name, desc, source, wps = REAL_MAPS[sid]
+    doc = load_scene(ROOT / "tests" / "data" / rel).to_dict()
+    doc.update(name=name, description=desc, source=source, tour={"waypoints": wps})
+    scene = Scene.from_dict(doc)
+    check_waypoints(scene, scene.tour.waypoints, radius=1.0, where=f"{sid} tour.waypoints")
+    plan_guide(scene, scene.tour.waypoints, Params(guide_radius=0.3, dt=0.2))
     return doc
 
 
@@ -227,6 +282,8 @@ def main() -> None:
         if not _check(doc):
             raise SystemExit(f"{sid} does not plan ok under every weighting case")
         docs[sid] = doc
+    for sid in REAL_MAPS:
+        docs[sid] = real_scene(sid)
     for sid, doc in docs.items():
         (out / f"{sid}.json").write_text(json.dumps(doc, indent=1) + "\n")
         print("wrote", sid)

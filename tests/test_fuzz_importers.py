@@ -1,9 +1,11 @@
 """Hypothesis over every importer: bad files are refused with a :class:`SceneError` naming
 the problem, nothing else escapes, and nothing runs long.
 
-Inputs: truncated and bit-flipped sample files of every format, wrong headers, huge
-declared dimensions, NaN / inf, self-intersecting and zero-area polygons, polygons of
-10^6 vertices, text that is not UTF-8, and random bytes under every extension.
+Inputs: truncated and bit-flipped sample files of every format (IMDF zips, USC scenes and
+GeoJSON with a ``crs`` included), wrong headers, huge declared dimensions, NaN / inf,
+self-intersecting and zero-area polygons, polygons of 10^6 vertices, text that is not
+UTF-8, random bytes under every extension, any ``crs`` name, broken IMDF features, WKT
+and ``.scen`` lines.
 ``CAMTRACK_FUZZ_EXAMPLES`` scales the budget (``make fuzz``).
 """
 
@@ -20,8 +22,10 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from camtrack.scene import Scene, SceneError, geojson_to_scene, houseexpo_to_scene, parse_scene_bytes
+from camtrack.scene.imdf import imdf_to_scene, read_imdf_archive
 from camtrack.scene.movingai import movingai_to_scene
 from camtrack.scene.ros import read_pgm, ros_map_to_scene
+from camtrack.scene.usc import usc_to_scene
 
 DATA = Path(__file__).resolve().parent / "data"
 N = max(10, int(os.environ.get("CAMTRACK_FUZZ_EXAMPLES", "25")) * 2)
@@ -37,8 +41,15 @@ SAMPLES: dict[str, bytes] = {
     "westport.geojson": (DATA / "wrld_westport_house/westport-house-floor-gf.geojson").read_bytes(),
     "map.yaml": ROS_YAML.encode(),
     "factory.json": (Path(__file__).resolve().parent.parent / "scenes/factory.json").read_bytes(),
+    "library.zip": (DATA / "imdf/riverside-library.zip").read_bytes(),
+    "usc.json": (DATA / "usc_coverage_benchmark/scenes/dynamic5.json").read_bytes(),
+    "mercator.geojson": json.dumps({
+        "type": "FeatureCollection", "crs": {"type": "name", "properties": {"name": "EPSG:3857"}},
+        "features": [{"type": "Feature", "properties": {"type": "floor"}, "geometry": {"type": "Polygon", "coordinates": [
+            [[1113194.9, 7558415.7], [1113214.9, 7558415.7], [1113214.9, 7558431.7], [1113194.9, 7558415.7]]]}}]}
+    ).encode(),
 }
-EXTS = [".json", ".geojson", ".yaml", ".yml", ".map", ".pgm", ".png", "", ".txt"]
+EXTS = [".json", ".geojson", ".yaml", ".yml", ".map", ".pgm", ".png", "", ".txt", ".zip"]
 TRIED = {"n": 0}
 
 
@@ -276,6 +287,97 @@ def test_yaml_is_parsed_safely():
     evil = "image: !!python/object/apply:os.system ['echo pwned > /tmp/camtrack-pwned']\nresolution: 1\norigin: [0, 0, 0]\n"
     refused(upload("m.yaml", evil.encode(), {"map.pgm": ROS_PGM}), "yaml")
     assert not Path("/tmp/camtrack-pwned").exists()
+
+
+# ---------------------------------------------------------------------- new formats
+CRS_NAMES = st.one_of(st.text(max_size=30), st.sampled_from(
+    ["EPSG:3857", "EPSG:27700", "EPSG:4258", "EPSG:2263", "EPSG:5703", "EPSG:0", "EPSG:", "urn:ogc:def:crs:EPSG::",
+     "+proj=merc", "+proj=longlat +ellps=clrk66", "IAU_2015:30100", "ESRI:102100", "EPSG:4326", "CRS84"]))
+
+
+@FUZZ
+@given(name=CRS_NAMES, x=st.floats(-1e7, 1e7), y=st.floats(-1e7, 1e7))
+@example(name="EPSG:3857", x=1e7, y=1e7)
+def test_any_crs_is_read_or_refused_at_crs(name, x, y):
+    ring = [[x, y], [x + 10, y], [x + 10, y + 8], [x, y]]
+    doc = {"type": "FeatureCollection", "crs": {"type": "name", "properties": {"name": name}},
+           "features": [{"type": "Feature", "properties": {"type": "floor"},
+                         "geometry": {"type": "Polygon", "coordinates": [ring]}}]}
+    out = check(geojson_to_scene, doc)
+    if isinstance(out, SceneError):
+        assert out.where in ("crs", "bbox") or out.where.startswith("features[0]"), out
+
+
+IMDF_FILES = read_imdf_archive(DATA / "imdf/riverside-library.zip")
+BAD_VALUES = [None, 7, "x", [], {}, [[1, 2]], float("nan"), [[[0, 0], [1, 0]]], {"type": "Point"}, True, -1.5]
+
+
+@FUZZ
+@given(name=st.sampled_from(["level.geojson", "unit.geojson", "opening.geojson", "fixture.geojson",
+                             "kiosk.geojson"]), data=st.data())
+def test_broken_imdf_features(name, data):
+    files = json.loads(json.dumps(IMDF_FILES))
+    feats = files[name]["features"]
+    f = feats[data.draw(st.integers(0, len(feats) - 1))]
+    where = data.draw(st.sampled_from(["geometry", "coordinates", "properties", "ordinal", "level_id", "height",
+                                       "category", "whole"]))
+    value = data.draw(st.sampled_from(BAD_VALUES))
+    if where == "geometry":
+        f["geometry"] = value
+    elif where == "coordinates" and isinstance(f.get("geometry"), dict):
+        f["geometry"]["coordinates"] = value
+    elif where == "properties":
+        f["properties"] = value
+    elif where == "whole":
+        feats[feats.index(f)] = value
+    else:
+        f["properties"][where] = value
+    out = check(imdf_to_scene, files, level=data.draw(st.sampled_from([None, 0, 1, "1", "x"])))
+    if isinstance(out, SceneError):
+        assert out.where, out
+
+
+@FUZZ
+@given(member=st.sampled_from(["boundary", "obstacles", "targets", "cameras", "cameraFoV"]),
+       value=st.one_of(st.text(max_size=40), st.sampled_from(BAD_VALUES),
+                       st.lists(st.fixed_dictionaries({"shape": st.text(max_size=30), "path": st.text(max_size=30)}),
+                                max_size=2),
+                       st.sampled_from(["POLYGON((0 0, 1 0))", "POLYGON((0 0))", "POLYGON((nan 0, 1 1, 2 0))",
+                                        "POLYGON((0 0, 1e400 0, 1 1))", "POINT(1)", "POLYGON(((0 0, 1 0, 1 1)))"])))
+def test_usc_members_with_anything(member, value):
+    doc = json.loads(SAMPLES["usc.json"])
+    doc[member] = value
+    check(usc_to_scene, doc)
+    upload("scene.json", json.dumps(doc).encode())
+
+
+@FUZZ
+@given(lines=st.lists(st.one_of(st.text(max_size=40), st.lists(st.one_of(st.integers(-5, 60), st.text(max_size=4)),
+                                                                min_size=0, max_size=10).map(
+    lambda v: "\t".join(map(str, v)))), max_size=6), header=st.sampled_from(["version 1", "version 1.0", "", "v"]))
+def test_scen_lines(lines, header):
+    text = (DATA / "movingai/maps/room-32-32-4.map").read_text()
+    out = check(movingai_to_scene, text, name="r", scen="\n".join([header, *lines]) + "\n")
+    if isinstance(out, SceneError):
+        assert out.where.startswith("r scen"), out
+
+
+def test_imdf_zip_bombs_and_non_zips_are_refused():
+    import io
+    import zipfile
+
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("level.geojson", b" " * (300 * 1024 * 1024))  # 300 MiB of spaces, ~300 kB zipped
+    t0 = time.monotonic()
+    refused(upload("bomb.zip", buf.getvalue()), "unpack to", "limit")
+    assert time.monotonic() - t0 < BOUND_S
+    refused(upload("venue.zip", b"PK\x03\x04 not really"), "zip")
+    refused(upload("venue.zip", b"hello"), "zip")
+    empty = io.BytesIO()
+    with zipfile.ZipFile(empty, "w") as zf:
+        zf.writestr("readme.txt", "no IMDF here")
+    refused(upload("venue.zip", empty.getvalue()), "level.geojson")
 
 
 def test_inputs_tried_report():

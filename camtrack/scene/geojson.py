@@ -2,270 +2,98 @@
 
 Coordinates
 -----------
-RFC 7946 GeoJSON is CRS84 longitude/latitude. Such documents are projected to local
-metres with an equirectangular projection about the centre ``(lon0, lat0)`` of the
-polygon vertices' extent::
+RFC 7946 GeoJSON is CRS84 longitude/latitude, projected to local metres about the
+centre of the data and shifted so the bounds start at (0, 0)
+(:mod:`camtrack.scene.geojson_read`): the features' extent grown by ``margin`` metres on
+every side, or the projected top-level ``bbox`` if there is one. A longitude outside
+[-180, 180] or latitude outside [-90, 90] is a :class:`SceneError`.
 
-    x = R * cos(lat0) * radians(lon - lon0),   y = R * radians(lat - lat0),   R = 6371008.8
-
-and then shifted so the bounds start at (0, 0): the features' extent, grown by
-``margin`` metres on every side, or the projected top-level ``bbox`` if there is one.
-A longitude outside [-180, 180] or latitude outside [-90, 90] is a :class:`SceneError`.
-
-A document is *planar* (coordinates used as they are, bounds from ``bbox`` or the
-features' extent grown by ``margin``, no shift) when it says so:
-
-- a top-level foreign member ``"coordinates": "planar"`` (what :func:`scene_to_geojson`
-  writes), or
-- a legacy (2008 GeoJSON) ``crs`` member whose name is not CRS84 / EPSG:4326
-  (``urn:ogc:def:crs:OGC:1.3:CRS84``, ``urn:ogc:def:crs:EPSG::4326``, ``EPSG:4326``,
-  ...), e.g. ``{"type": "name", "properties": {"name": "EPSG:27700"}}``. No other CRS
-  is reprojected: its coordinates are taken as metres.
+A top-level foreign member ``"coordinates": "planar"`` (what :func:`scene_to_geojson`
+writes) makes the document *planar*: coordinates used as they are, in its ``units``, no
+shift. Otherwise a legacy (2008 GeoJSON) ``crs`` member is read with pyproj
+(:mod:`camtrack.scene.crs`): CRS84 / WGS 84 as above; a projected CRS whose scale at the
+data is within 1 % of 1 as metres (feet converted), planar, units ``"m"``; any other
+projected CRS (Web Mercator) reprojected through WGS 84 like CRS84 data; an unknown
+CRS, or a geographic one other than WGS 84, is refused naming ``crs``.
 
 Only Polygon and MultiPolygon features are read; LineString, Point and features with a
-null geometry are ignored.
+null geometry are ignored (and counted in the summary).
 
 Dialects
 --------
-(a) camtrack's own: ``properties.blocks`` (default ``"both"``), ``properties.height``,
+(a) camtrack's own, when ``properties`` has ``blocks`` or none of ``type``, ``category``,
+``class``, ``indoor``: ``properties.blocks`` (default ``"both"``), ``properties.height``,
 ``properties.id`` (else the feature's ``id``, else ``feature-<index>``) and
 ``properties.kind``. Such polygons are taken exactly as given (an invalid one is an
 error); the parts of a MultiPolygon get ids ``<id>-<k>``. Top-level foreign members
 ``name``, ``description``, ``units``, ``tour`` and ``extra`` round-trip through
 :func:`scene_to_geojson`.
 
-(b) WRLD indoor maps (``properties.type`` and no ``properties.blocks``; see the WRLD
-Indoor Map Format v1.0.0):
+(b) typed floor plans (WRLD indoor maps and the like: a ``type`` / ``category`` /
+``class`` / ``indoor`` value and no ``blocks``), read by role
+(:mod:`camtrack.scene.floorplan`): the floor outline (``building_outline``, ``floor``,
+``level``, ...) is the walkable area and the rest of the bounds becomes walls of kind
+``exterior``; walls, glass, doors (cut out of walls), rooms (free), holes in the floor,
+annotations and other obstacles.
 
-- ``wall`` -> ``blocks="both"``, kind ``"wall"``; ``window`` -> ``"motion"``, kind
-  ``"glass"``. Door and window polygons are cut out of the walls they overlap (a door
-  in a wall is an opening, a window a pane).
-- ``door``, ``room``, ``hallway``, ``bathroom``, ``unit``, ``garden``, ``pathway``,
-  ``entrance`` and ``building_outline`` are free space: a visitor walks through them.
-  Room outlines are not obstacles.
-- ``highlight`` and ``no_geometry`` are annotations and are ignored.
-- ``floor_opening`` -> ``"motion"`` (one can see across a hole in the floor).
-- ``stairs``, ``elevator``, ``escalator``, ``inaccessible_space``, ``placeholder``,
-  ``InstancedEntity`` (furniture assets) and any type not listed -> ``"both"``, kind
-  = the type.
-- Outside the ``building_outline`` (when the document has one) is not part of the floor:
-  the rest of the bounds becomes one obstacle, kind ``"exterior"``, blocking what
-  ``outside_blocks`` says (default ``"both"``; None leaves it free). The WRLD walls do
-  not close the outline by themselves (Westport House's ground floor leaves about 40 %
-  of the outline without a wall, door or window).
-- Implied walls: when a document has no ``wall`` feature but has rooms (``room``,
-  ``hallway``, ``bathroom``, ``unit``), walls are derived along the room boundaries:
-  the boundaries minus the door polygons, buffered by ``wall_thickness / 2`` with flat
-  ends (so a door leaves a gap as wide as itself), clipped to the building outline, one
-  obstacle ``"both"`` kind ``"wall"`` per connected piece (ids ``derived-wall-<k>``).
-  Space inside the outline that no room covers stays free (it is often an unmapped
-  corridor).
+The floor outline by extent: when no feature has the floor role, a polygon feature
+without ``blocks`` and without a recognised role that covers every other feature is
+taken as the floor outline (with a warning naming how much of the bounds it covers).
 
-WRLD obstacles are repaired (``make_valid``) and split into valid polygons, ids
-``<type>-<feature id>`` (with ``-<k>`` for the pieces of a split feature).
+The import summary (``extra["import"]``: format, feature counts per role, warnings) is
+recorded unless every feature is in camtrack's explicit dialect (all have ``blocks``)
+and nothing was reprojected: such a document is taken exactly as given, and a scene
+written by :func:`scene_to_geojson` reads back to the same scene.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import shapely
 
-from camtrack.scene.model import (
-    BLOCKS,
-    DEFAULT_LIMITS,
-    Obstacle,
-    Scene,
-    SceneError,
-    SceneLimits,
-    Tour,
-    count_points,
-    finite_points,
-    open_ring,
-)
-from camtrack.scene.raster import polygon_obstacles
+from camtrack.scene.crs import CrsReading, read_crs
+from camtrack.scene.floorplan import renamed, role_of, role_value, typed_obstacles
+from camtrack.scene.geojson_read import (EARTH_RADIUS_M, Feature, Frame, number_prop, project_lonlat, read_bbox,
+                                         read_features)
+from camtrack.scene.model import BLOCKS, DEFAULT_LIMITS, Obstacle, Scene, SceneError, SceneLimits, Tour, count_points, \
+    finite_points
 
 __all__ = ["EARTH_RADIUS_M", "geojson_to_scene", "project_lonlat", "scene_to_geojson"]
 
-EARTH_RADIUS_M = 6371008.8
-_LONLAT_CRS = frozenset(
-    {
-        "urn:ogc:def:crs:ogc:1.3:crs84",
-        "urn:ogc:def:crs:ogc::crs84",
-        "http://www.opengis.net/def/crs/ogc/1.3/crs84",
-        "https://www.opengis.net/def/crs/ogc/1.3/crs84",
-        "crs84",
-        "ogc:crs84",
-        "epsg:4326",
-        "urn:ogc:def:crs:epsg::4326",
-        "urn:ogc:def:crs:epsg:6.6:4326",
-        "http://www.opengis.net/def/crs/epsg/0/4326",
-        "https://www.opengis.net/def/crs/epsg/0/4326",
-        "wgs84",
-    }
-)
-_WRLD_FREE = frozenset(
-    {"door", "room", "hallway", "bathroom", "unit", "garden", "pathway", "entrance", "building_outline"}
-)
-_WRLD_IGNORED = frozenset({"highlight", "no_geometry"})
-_WRLD_ROOMS = frozenset({"room", "hallway", "bathroom", "unit"})
-_WRLD_BLOCKS = {"wall": ("both", "wall"), "window": ("motion", "glass"), "floor_opening": ("motion", "floor_opening")}
 
-
-# ---------------------------------------------------------------------- projection
-def project_lonlat(lonlat: np.ndarray, lon0: float, lat0: float) -> np.ndarray:
-    """Equirectangular projection about ``(lon0, lat0)``.
-
-    Parameters
-    ----------
-    lonlat : ndarray, shape (n, 2)
-        Longitude, latitude in degrees.
-
-    Returns
-    -------
-    ndarray, shape (n, 2)
-        Metres east and north of ``(lon0, lat0)``.
-    """
-    ll = np.asarray(lonlat, dtype=float).reshape(-1, 2)
-    k = math.radians(1.0) * EARTH_RADIUS_M
-    return np.column_stack([k * math.cos(math.radians(lat0)) * (ll[:, 0] - lon0), k * (ll[:, 1] - lat0)])
-
-
-def _is_planar(doc: dict[str, Any]) -> bool:
+def _mode(doc: dict[str, Any]) -> str | None:
+    """``planar`` or ``lonlat`` from the ``coordinates`` member, None without one."""
     mode = doc.get("coordinates")
-    if mode is not None:
-        if mode == "planar":
-            return True
-        if isinstance(mode, str) and mode.lower() in ("crs84", "lonlat", "wgs84"):
-            return False
-        raise SceneError("coordinates", f"unknown value {mode!r}; use 'planar' (or omit for CRS84 lon/lat)")
-    crs = doc.get("crs")
-    if crs is None:
-        return False
-    name = None
-    if isinstance(crs, dict):
-        props = crs.get("properties")
-        if isinstance(props, dict):
-            name = props.get("name")
-    if not isinstance(name, str):
-        raise SceneError("crs", f"expected {{'type': 'name', 'properties': {{'name': ...}}}}, got {crs!r}")
-    return name.strip().lower() not in _LONLAT_CRS
-
-
-# ---------------------------------------------------------------------- parsing
-class _Feature:
-    __slots__ = ("index", "where", "props", "fid", "polygons")
-
-    def __init__(self, index: int, where: str, props: dict, fid: str | None, polygons: list[list[np.ndarray]]):
-        self.index = index
-        self.where = where
-        self.props = props
-        self.fid = fid
-        self.polygons = polygons  # each: [shell (n, 2), hole (m, 2), ...], raw coordinates
-
-
-def _rings(raw: Any, where: str) -> list[np.ndarray]:
-    if not isinstance(raw, list) or not raw:
-        raise SceneError(where, "a Polygon needs a list of rings")
-    rings = []
-    for r, ring in enumerate(raw):
-        if not isinstance(ring, list):
-            raise SceneError(f"{where}[{r}]", "a ring must be a list of positions")
-        pts = []
-        for k, pos in enumerate(ring):
-            if not isinstance(pos, (list, tuple)) or len(pos) < 2:
-                raise SceneError(f"{where}[{r}][{k}]", f"expected a position [x, y], got {pos!r}")
-            pts.append(pos[:2])
-        arr = finite_points(pts, f"{where}[{r}]", min_points=0)
-        rings.append(open_ring(arr))
-    return rings
-
-
-def _read_features(doc: dict[str, Any]) -> list[_Feature]:
-    if doc.get("type") == "Feature":
-        feats = [doc]
-    elif doc.get("type") == "FeatureCollection":
-        feats = doc.get("features")
-        if not isinstance(feats, list):
-            raise SceneError("features", "a FeatureCollection needs a 'features' list")
-    else:
-        raise SceneError("type", f"expected a GeoJSON FeatureCollection, got type {doc.get('type')!r}")
-    out = []
-    for i, f in enumerate(feats):
-        where = f"features[{i}]"
-        if not isinstance(f, dict) or f.get("type") != "Feature":
-            raise SceneError(where, "expected a GeoJSON Feature object")
-        props = f.get("properties") or {}
-        if not isinstance(props, dict):
-            raise SceneError(f"{where}.properties", "must be an object or null")
-        fid = props.get("id", f.get("id"))
-        if fid is not None:
-            if isinstance(fid, bool) or not isinstance(fid, (str, int, float)):
-                raise SceneError(f"{where}.properties.id", f"must be a string or number, got {fid!r}")
-            fid = str(fid)
-            where = f"{where} (id {fid!r})"
-        geom = f.get("geometry")
-        if geom is None:
-            continue
-        if not isinstance(geom, dict):
-            raise SceneError(f"{where}.geometry", "must be a GeoJSON geometry object or null")
-        gtype = geom.get("type")
-        coords = geom.get("coordinates")
-        if gtype == "Polygon":
-            polys = [_rings(coords, f"{where}.geometry.coordinates")]
-        elif gtype == "MultiPolygon":
-            if not isinstance(coords, list):
-                raise SceneError(f"{where}.geometry.coordinates", "a MultiPolygon needs a list of polygons")
-            polys = [_rings(p, f"{where}.geometry.coordinates[{j}]") for j, p in enumerate(coords)]
-        elif gtype in ("Point", "MultiPoint", "LineString", "MultiLineString", "GeometryCollection"):
-            continue
-        else:
-            raise SceneError(f"{where}.geometry.type", f"unknown geometry type {gtype!r}")
-        out.append(_Feature(i, where, props, fid, polys))
-    return out
-
-
-def _check_lonlat(features: list[_Feature]) -> None:
-    for f in features:
-        for j, poly in enumerate(f.polygons):
-            for r, ring in enumerate(poly):
-                bad = np.nonzero((np.abs(ring[:, 0]) > 180) | (np.abs(ring[:, 1]) > 90))[0]
-                if len(bad):
-                    k = int(bad[0])
-                    path = f"[{j}][{r}][{k}]" if len(f.polygons) > 1 else f"[{r}][{k}]"
-                    raise SceneError(
-                        f"{f.where}.geometry.coordinates{path}",
-                        f"lon/lat {ring[k].tolist()} outside [-180, 180] x [-90, 90]: "
-                        "not CRS84 (say \"coordinates\": \"planar\" for planar data)",
-                    )
-
-
-def _bbox(doc: dict[str, Any]) -> tuple[float, float, float, float] | None:
-    b = doc.get("bbox")
-    if b is None:
+    if mode is None:
         return None
-    if not isinstance(b, list) or len(b) not in (4, 6):
-        raise SceneError("bbox", "must be [west, south, east, north] (or the 6-number 3D form)")
-    for i, v in enumerate(b):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise SceneError(f"bbox[{i}]", f"expected a finite number, got {v!r}")
-    if len(b) == 6:
-        b = [b[0], b[1], b[3], b[4]]
-    if not (b[2] > b[0] and b[3] > b[1]):
-        raise SceneError("bbox", f"empty box {b}")
-    return (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
+    if mode == "planar":
+        return "planar"
+    if isinstance(mode, str) and mode.lower() in ("crs84", "lonlat", "wgs84"):
+        return "lonlat"
+    raise SceneError("coordinates", f"unknown value {mode!r}; use 'planar' (or omit for CRS84 lon/lat)")
 
 
-def _number_prop(props: dict, key: str, where: str) -> float | None:
-    v = props.get(key)
-    if v is None:
-        return None
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-        raise SceneError(f"{where}.properties.{key}", f"must be a finite number >= 0, got {v!r}")
-    return float(v)
+def _convert(reading: CrsReading, pts: np.ndarray, where: str) -> np.ndarray:
+    """Document coordinates to what the frame reads: planar metres or lon/lat."""
+    if reading.kind == "reproject":
+        out = reading.to_lonlat(pts)
+        if not np.isfinite(out).all():
+            raise SceneError(where, f"coordinates outside the area of crs {reading.name!r}")
+        return out
+    if reading.scale != 1.0:
+        return pts * reading.scale
+    return pts
+
+
+def _converted_bbox(reading: CrsReading, bbox):
+    if bbox is None or (reading.kind != "reproject" and reading.scale == 1.0):
+        return bbox
+    x0, y0, x1, y1 = bbox
+    c = _convert(reading, np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float), "bbox")
+    return (float(c[:, 0].min()), float(c[:, 1].min()), float(c[:, 0].max()), float(c[:, 1].max()))
 
 
 # ---------------------------------------------------------------------- conversion
@@ -278,7 +106,7 @@ def geojson_to_scene(
     wall_thickness: float = 0.15,
     limits: SceneLimits | None = None,
 ) -> Scene:
-    """Import a GeoJSON FeatureCollection (camtrack or WRLD indoor dialect).
+    """Import a GeoJSON FeatureCollection (camtrack dialect or a typed floor plan).
 
     Parameters
     ----------
@@ -290,20 +118,23 @@ def geojson_to_scene(
         Space added around the features' extent when there is no ``bbox`` (metres, or
         the planar document's units), >= 0.
     outside_blocks : {"both", "motion", "view"} or None
-        WRLD dialect: what the space outside the ``building_outline`` blocks.
+        Typed floor plans: what the space outside the floor outline blocks.
     wall_thickness : float
-        WRLD dialect: thickness of walls derived from room boundaries, > 0.
+        Typed floor plans: thickness of walls derived from room boundaries, > 0.
+    limits : SceneLimits, optional
+        Caps on features and vertices, checked in the raw document first.
 
     Returns
     -------
     Scene
+        With the import summary in ``extra["import"]`` (see the module docstring).
 
     Raises
     ------
     SceneError
         Naming the feature (index and id) and vertex at fault: non-finite or
         out-of-range coordinates, bad properties, invalid camtrack polygons, a bad
-        ``bbox`` or ``crs``.
+        ``bbox``, ``coordinates`` or ``crs``.
     """
     if not isinstance(doc, dict):
         raise SceneError("", f"a GeoJSON document must be a JSON object, got {type(doc).__name__}")
@@ -322,95 +153,119 @@ def geojson_to_scene(
         limits.check(obstacles=len(feats_raw), where="features")
     limits.check(vertices=count_points(feats_raw if feats_raw is not None else doc.get("geometry"),
                                        limits.max_vertices), where="features")
-    planar = _is_planar(doc)
-    features = _read_features(doc)
-    frame = _Frame.fit(features, _bbox(doc), planar, margin)
-    obstacles = _unique_ids(_obstacles(features, frame, outside_blocks, wall_thickness))
-    tour = _tour(doc, frame)
+    mode = _mode(doc)
+    features, skipped = read_features(doc)
+    reading = _reading(doc, mode, features)
+    for f in features:
+        f.polygons = [[_convert(reading, r, f.where) if len(r) else r for r in poly] for poly in f.polygons]
+    planar = reading.kind == "planar"
+    frame = Frame.fit(features, _converted_bbox(reading, read_bbox(doc)), planar, margin)
+    obstacles, summary = _obstacles(features, frame, outside_blocks, wall_thickness)
+    obstacles = _unique_ids(obstacles)
+    tour = _tour(doc, frame, reading)
     units, description, extra = doc.get("units", "m"), doc.get("description", ""), doc.get("extra", {})
     for key, v, typ, what in (("units", units, str, "a string"), ("description", description, str, "a string"),
                               ("extra", extra, dict, "an object")):
         if not isinstance(v, typ):
             raise SceneError(key, f"must be {what}")
-    scene = Scene(name, frame.bounds, tuple(obstacles), tour, units if planar else "m", description, dict(extra))
+    if not planar or reading.units is not None:
+        units = "m"
+    extra = dict(extra)
+    if reading.note:
+        summary["warnings"].insert(0, reading.note)
+    if "import" not in extra and (summary["dialect"] != "camtrack" or summary["warnings"] or skipped):
+        summary["ignored"] = summary.get("ignored", 0) + skipped
+        extra["import"] = {"format": "geojson", "crs": reading.name, "units": units, **summary}
+    scene = Scene(name, frame.bounds, tuple(obstacles), tour, units, description, extra)
     scene.validate(limits=limits)
     return scene
 
 
-@dataclass(frozen=True)
-class _Frame:
-    """Document coordinates to the scene's: planar as they are, or CRS84 projected about
-    (lon0, lat0) and shifted so the bounds start at (0, 0)."""
-
-    planar: bool
-    bounds: tuple[float, float, float, float]
-    lon0: float = 0.0
-    lat0: float = 0.0
-    shift: tuple[float, float] = (0.0, 0.0)
-
-    def __call__(self, p: np.ndarray) -> np.ndarray:
-        if self.planar:
-            return p
-        return project_lonlat(p, self.lon0, self.lat0) + np.asarray(self.shift)
-
-    @classmethod
-    def fit(cls, features: list[_Feature], bbox: tuple[float, float, float, float] | None, planar: bool,
-            margin: float) -> _Frame:
-        """The frame and the bounds: the ``bbox``, else the features' extent grown by ``margin``."""
-        all_pts = [ring for f in features for poly in f.polygons for ring in poly if len(ring)]
-        if not planar:
-            _check_lonlat(features)
-            if bbox is not None and (abs(bbox[0]) > 180 or abs(bbox[2]) > 180 or abs(bbox[1]) > 90 or abs(bbox[3]) > 90):
-                raise SceneError("bbox", f"{list(bbox)} outside [-180, 180] x [-90, 90]")
-        if all_pts:
-            stacked = np.vstack(all_pts)
-            ext_lo, ext_hi = stacked.min(axis=0), stacked.max(axis=0)
-        elif bbox is not None:
-            ext_lo, ext_hi = np.array(bbox[:2]), np.array(bbox[2:])
-        else:
-            raise SceneError("features", "no Polygon or MultiPolygon feature and no bbox: the workspace is undefined")
-        if planar:
-            bounds = bbox if bbox is not None else (ext_lo[0] - margin, ext_lo[1] - margin, ext_hi[0] + margin,
-                                                    ext_hi[1] + margin)
-            frame = cls(True, tuple(float(v) for v in bounds))
-        else:
-            lon0, lat0 = (ext_lo + ext_hi) / 2.0
-            if bbox is not None:
-                corners = project_lonlat(np.array([bbox[:2], bbox[2:]]), lon0, lat0)
-                shift, size = -corners[0], corners[1] - corners[0]
-            else:
-                corners = project_lonlat(np.array([ext_lo, ext_hi]), lon0, lat0)
-                shift, size = margin - corners[0], corners[1] - corners[0] + 2 * margin
-            frame = cls(False, (0.0, 0.0, float(size[0]), float(size[1])), float(lon0), float(lat0),
-                        (float(shift[0]), float(shift[1])))
-        b = frame.bounds
-        if not (b[2] > b[0] and b[3] > b[1]):
-            raise SceneError("bbox", f"empty workspace {list(b)}: give a bbox or a positive margin")
-        return frame
+def _reading(doc: dict[str, Any], mode: str | None, features: list[Feature]) -> CrsReading:
+    """How the document's coordinates are read: its ``coordinates`` member, else its ``crs``."""
+    if mode == "planar":
+        return CrsReading("planar")
+    if mode == "lonlat":
+        return CrsReading("lonlat")
+    rings = [r for f in features for poly in f.polygons for r in poly if len(r)]
+    return read_crs(doc.get("crs"), np.vstack(rings) if rings else None)
 
 
-def _obstacles(features: list[_Feature], frame: _Frame, outside_blocks: str | None,
-               wall_thickness: float) -> list[Obstacle]:
-    """Features to obstacles: camtrack's dialect as given, WRLD's by type."""
-    explicit: list[Obstacle] = []
-    wrld: dict[str, list[tuple[_Feature, shapely.Geometry]]] = {}
-    for f in features:
-        polys = [[frame(r) for r in poly] for poly in f.polygons]
-        if "blocks" in f.props or not isinstance(f.props.get("type"), str):
-            explicit += _camtrack_obstacles(f, polys)
+def _explicit(f: Feature) -> bool:
+    """camtrack's own dialect: ``blocks`` given, or no role property."""
+    return "blocks" in f.props or role_value(f.props) is None
+
+
+def _geometry(polys: list[list[np.ndarray]]) -> shapely.Geometry:
+    """A feature's polygons as one valid geometry (repaired), for the typed dialect."""
+    geoms = []
+    for poly in polys:
+        if len(poly[0]) < 3:
             continue
-        geoms = []
-        for poly in polys:
-            if len(poly[0]) < 3:
-                continue
-            g = shapely.Polygon(poly[0], [h for h in poly[1:] if len(h) >= 3])
-            geoms.append(g if g.is_valid else shapely.make_valid(g))
-        if geoms:
-            wrld.setdefault(f.props["type"], []).append((f, shapely.union_all(geoms)))
-    return explicit + _wrld_obstacles(wrld, frame.bounds, outside_blocks, wall_thickness)
+        g = shapely.Polygon(poly[0], [h for h in poly[1:] if len(h) >= 3])
+        geoms.append(g if g.is_valid else shapely.make_valid(g))
+    return shapely.union_all(geoms) if geoms else shapely.GeometryCollection()
 
 
-def _tour(doc: dict, frame: _Frame) -> Tour | None:
+def _outline_by_extent(items: list[tuple[Feature, list[list[np.ndarray]]]]) -> int | None:
+    """Index (into ``items``) of a polygon feature that covers every other one and may be
+    the floor outline (no ``blocks``, no recognised role), the largest such; else None."""
+    if len(items) < 2 or any(role_value(f.props) is not None and role_of(role_value(f.props)) == "floor"
+                             for f, _ in items):
+        return None
+    geoms = [_geometry(p) for _, p in items]
+    best, best_area = None, 0.0
+    for k, (f, _) in enumerate(items):
+        value = role_value(f.props)
+        if "blocks" in f.props or (value is not None and role_of(value) != "obstacle") or geoms[k].is_empty:
+            continue
+        others = shapely.union_all([g for j, g in enumerate(geoms) if j != k])
+        size = max(1.0, float(np.abs(shapely.bounds(geoms[k])).max()))
+        if shapely.covers(shapely.buffer(geoms[k], 1e-9 * size), others) and geoms[k].area > best_area:
+            best, best_area = k, geoms[k].area
+    return best
+
+
+def _obstacles(features: list[Feature], frame: Frame, outside_blocks: str | None,
+               wall_thickness: float) -> tuple[list[Obstacle], dict[str, Any]]:
+    """Features to obstacles (camtrack's dialect as given, typed ones by role) and the
+    import summary: ``dialect``, counts per role and ``warnings``."""
+    items = [(f, [[frame(r) for r in poly] for poly in f.polygons]) for f in features]
+    outline_k = _outline_by_extent(items)
+    explicit: list[Obstacle] = []
+    typed: dict[str, list[tuple[Feature, shapely.Geometry]]] = {}
+    outline_extra = None
+    warnings: list[str] = []
+    for k, (f, polys) in enumerate(items):
+        if k == outline_k:
+            outline_extra = _geometry(polys)
+            cover = shapely.area(shapely.intersection(outline_extra, shapely.box(*frame.bounds))) / (
+                (frame.bounds[2] - frame.bounds[0]) * (frame.bounds[3] - frame.bounds[1]))
+            warnings.append(f"a polygon covering {100 * cover:.0f} % of the bounds ({f.where}) holds every other "
+                            "feature and was taken as the floor outline: the bounds minus it are walls")
+        elif _explicit(f):
+            explicit += _camtrack_obstacles(f, polys)
+        else:
+            g = _geometry(polys)
+            if not g.is_empty:
+                typed.setdefault(role_value(f.props), []).append((f, g))
+    res = typed_obstacles(typed, frame.bounds, outside_blocks=outside_blocks, wall_thickness=wall_thickness,
+                          outline_extra=outline_extra)
+    counts = dict(res.counts)
+    if outline_extra is not None:
+        counts["floor"] = counts.get("floor", 0) + 1
+    if explicit:
+        counts["obstacles"] = counts.get("obstacles", 0) + len({o.id for o in explicit})
+    area = (frame.bounds[2] - frame.bounds[0]) * (frame.bounds[3] - frame.bounds[1])
+    for o in explicit + res.obstacles:
+        if o.kind != "exterior" and o.geometry.area >= 0.9 * area:
+            warnings.append(f"obstacle {o.id!r} covers {100 * o.geometry.area / area:.0f} % of the bounds: if it is "
+                            "the floor outline, give it properties.type 'floor'")
+    dialect = "camtrack" if not typed and outline_extra is None else "typed" if not explicit else "mixed"
+    return explicit + res.obstacles, {"dialect": dialect, **counts, "warnings": warnings + res.warnings}
+
+
+def _tour(doc: dict, frame: Frame, reading: CrsReading) -> Tour | None:
     """The document's ``tour`` member in the scene's frame."""
     if doc.get("tour") is None:
         return None
@@ -420,16 +275,16 @@ def _tour(doc: dict, frame: _Frame) -> Tour | None:
     raw = t.get("waypoints", [])
     if isinstance(raw, list):
         raw = [p[:2] if isinstance(p, (list, tuple)) else p for p in raw]
-    wps = frame(finite_points(raw, "tour.waypoints", min_points=2))
+    wps = frame(_convert(reading, finite_points(raw, "tour.waypoints", min_points=2), "tour.waypoints"))
     # the model parses the rest of the tour (heading, parameter overrides)
     return Scene.from_dict({"bounds": list(frame.bounds), "tour": {**t, "waypoints": wps.tolist()}}).tour
 
 
-def _camtrack_obstacles(f: _Feature, polys: list[list[np.ndarray]]) -> list[Obstacle]:
+def _camtrack_obstacles(f: Feature, polys: list[list[np.ndarray]]) -> list[Obstacle]:
     blocks = f.props.get("blocks", "both")
     if blocks not in BLOCKS:
         raise SceneError(f"{f.where}.properties.blocks", f"unknown value {blocks!r}; use one of {', '.join(BLOCKS)}")
-    height = _number_prop(f.props, "height", f.where)
+    height = number_prop(f.props, "height", f.where)
     kind = f.props.get("kind")
     if kind is not None and not isinstance(kind, str):
         raise SceneError(f"{f.where}.properties.kind", "must be a string")
@@ -447,63 +302,6 @@ def _camtrack_obstacles(f: _Feature, polys: list[list[np.ndarray]]) -> list[Obst
     return out
 
 
-def _wrld_obstacles(
-    groups: dict[str, list[tuple[_Feature, shapely.Geometry]]],
-    bounds: tuple[float, float, float, float],
-    outside_blocks: str | None,
-    wall_thickness: float,
-) -> list[Obstacle]:
-    if not groups:
-        return []
-
-    def union(types) -> shapely.Geometry:
-        return shapely.union_all([g for t in types for _, g in groups.get(t, [])])
-
-    doors = union(["door"])
-    windows = union(["window"])
-    outline = union(["building_outline"])
-    openings = shapely.union_all([doors, windows])
-    out: list[Obstacle] = []
-    for t, items in groups.items():
-        if t in _WRLD_FREE or t in _WRLD_IGNORED:
-            continue
-        blocks, kind = _WRLD_BLOCKS.get(t, ("both", t))
-        for f, g in items:
-            if t == "wall":
-                g = shapely.difference(g, openings)
-            elif t == "window":
-                g = shapely.difference(g, doors)
-            base = f"{t}-{f.fid if f.fid is not None else f.index}"
-            height = _height(f)
-            parts = polygon_obstacles(g, id_prefix=base, blocks=blocks, kind=kind, height=height)
-            if len(parts) == 1:
-                parts = [_renamed(parts[0], base)]
-            out += parts
-    if "wall" not in groups and any(t in groups for t in _WRLD_ROOMS):
-        edges = shapely.union_all([shapely.boundary(g) for t in _WRLD_ROOMS for _, g in groups.get(t, [])])
-        edges = shapely.difference(edges, doors)
-        band = shapely.buffer(edges, wall_thickness / 2.0, cap_style="flat", join_style="mitre")
-        band = shapely.difference(band, openings)
-        if not outline.is_empty:
-            band = shapely.intersection(band, outline)
-        out += polygon_obstacles(band, id_prefix="derived-wall", blocks="both", kind="wall")
-    if outside_blocks is not None and not outline.is_empty:
-        outside = shapely.difference(shapely.box(*bounds), outline)
-        out += polygon_obstacles(outside, id_prefix="exterior", blocks=outside_blocks, kind="exterior")
-    return out
-
-
-def _height(f: _Feature) -> float | None:
-    v = f.props.get("height")
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-        return None
-    return float(v)
-
-
-def _renamed(o: Obstacle, oid: str) -> Obstacle:
-    return Obstacle(oid, o.polygon, o.holes, o.blocks, o.height, o.kind)
-
-
 def _unique_ids(obstacles: list[Obstacle]) -> list[Obstacle]:
     """Give repeated ids a ``~k`` suffix (WRLD ids are not always unique)."""
     seen: set[str] = set()
@@ -514,7 +312,7 @@ def _unique_ids(obstacles: list[Obstacle]) -> list[Obstacle]:
             k += 1
             oid = f"{o.id}~{k}"
         seen.add(oid)
-        out.append(o if oid == o.id else _renamed(o, oid))
+        out.append(o if oid == o.id else renamed(o, oid))
     return out
 
 

@@ -51,7 +51,8 @@ def houseexpo_to_scene(doc: dict, *, name: str | None = None, margin: float = 0.
     Returns
     -------
     Scene
-        Bounds: ``bbox`` grown by ``margin`` on the sides the ring touches.
+        Bounds: ``bbox`` grown by ``margin`` on the sides the ring touches; units
+        ``"m"``; the summary in ``extra["import"]``.
 
     Raises
     ------
@@ -107,7 +108,11 @@ def houseexpo_to_scene(doc: dict, *, name: str | None = None, margin: float = 0.
     obstacles = polygon_obstacles(solid, id_prefix="wall", blocks="both", kind="wall")
     rooms = doc.get("room_num")
     desc = f"HouseExpo plan {name}" + (f", {rooms} rooms" if isinstance(rooms, int) else "")
-    scene = Scene(name=name, bounds=bounds, obstacles=tuple(obstacles), description=desc)
+    summary = {"format": "houseexpo", "units": "m", "walls": len(obstacles),
+               "rooms": rooms if isinstance(rooms, int) and not isinstance(rooms, bool) else None,
+               "warnings": []}
+    scene = Scene(name=name, bounds=bounds, obstacles=tuple(obstacles), units="m", description=desc,
+                  extra={"import": summary})
     scene.validate(limits=limits)
     return scene
 

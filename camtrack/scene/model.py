@@ -15,7 +15,6 @@ import hashlib
 import json
 import math
 import threading
-import time
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
@@ -25,6 +24,7 @@ import shapely
 
 from camtrack.errors import ParamsError, SceneError
 from camtrack.params import Params
+from camtrack.scene.rings import check_ring, obstacles_plainly_valid
 from camtrack.scene.waypoints import check_waypoints
 
 if TYPE_CHECKING:
@@ -47,7 +47,7 @@ __all__ = [
 
 SCENE_SCHEMA = "camtrack.scene/1"
 _KINDS = ("motion", "view", "any")
-_CORE_KEYS = frozenset({"schema", "name", "units", "bounds", "obstacles", "tour", "description"})
+_CORE_KEYS = frozenset({"schema", "name", "units", "bounds", "obstacles", "tour", "description", "resolution"})
 BLOCKS = ("both", "motion", "view")
 MAX_VERTICES = 500_000
 MAX_OBSTACLES = 50_000
@@ -236,6 +236,24 @@ class Scene:
 
     Build one with :meth:`from_dict` (which validates) or directly and call
     :meth:`validate`.
+
+    Attributes
+    ----------
+    name : str
+    bounds : (float, float, float, float)
+        ``(xmin, ymin, xmax, ymax)`` in scene units.
+    obstacles : tuple of Obstacle
+    tour : Tour or None
+        The default tour.
+    units : str
+        Name of the scene unit (``"m"``; ``"cell"`` for unit-less grids).
+    description : str
+    extra : dict
+        Unknown top-level members, kept and written back (an importer's summary is
+        ``extra["import"]``).
+    resolution : float or None
+        Cell size in scene units of the raster the scene was imported from (ROS,
+        MovingAI); None for vector sources.
     """
 
     name: str
@@ -245,6 +263,7 @@ class Scene:
     units: str = "m"
     description: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
+    resolution: float | None = None
 
     # ------------------------------------------------------------------ geometry
     @property
@@ -338,6 +357,8 @@ class Scene:
         }
         if self.description:
             d["description"] = self.description
+        if self.resolution is not None:
+            d["resolution"] = self.resolution
         if self.tour is not None:
             d["tour"] = self.tour.to_dict()
         return d
@@ -417,31 +438,21 @@ class Scene:
             if kind is not None and not isinstance(kind, str):
                 raise SceneError(f"{where}.kind", "must be a string")
             obstacles.append(Obstacle(oid, shell, holes, blocks, height, kind))
-        tour = None
-        if doc.get("tour") is not None:
-            t = doc["tour"]
-            if not isinstance(t, dict):
-                raise SceneError("tour", "must be an object with 'waypoints'")
-            wps = finite_points(t.get("waypoints", []), "tour.waypoints", min_points=2)
-            hd = t.get("heading_deg")
-            if hd is not None and (isinstance(hd, bool) or not isinstance(hd, (int, float)) or not math.isfinite(hd)):
-                raise SceneError("tour.heading_deg", f"must be a finite number, got {hd!r}")
-            tp = t.get("params") or {}
-            if not isinstance(tp, dict):
-                raise SceneError("tour.params", "must be an object of parameter overrides")
-            try:
-                Params.from_dict(tp, where="tour.params")
-            except ParamsError as e:
-                raise SceneError(e.where, e.message) from None
-            tour = Tour(wps, None if hd is None else float(hd), dict(tp))
+        tour = _parse_tour(doc["tour"]) if doc.get("tour") is not None else None
         units = doc.get("units", "m")
         description = doc.get("description", "")
         if not isinstance(units, str):
             raise SceneError("units", "must be a string")
         if not isinstance(description, str):
             raise SceneError("description", "must be a string")
+        resolution = doc.get("resolution")
+        if resolution is not None:
+            if (isinstance(resolution, bool) or not isinstance(resolution, (int, float))
+                    or not math.isfinite(resolution) or resolution <= 0):
+                raise SceneError("resolution", f"must be a finite number > 0 (or null), got {resolution!r}")
+            resolution = float(resolution)
         extra = {k: v for k, v in doc.items() if k not in _CORE_KEYS}
-        scene = cls(name, bounds, tuple(obstacles), tour, units, description, extra)
+        scene = cls(name, bounds, tuple(obstacles), tour, units, description, extra, resolution)
         scene.validate(limits=limits)
         return scene
 
@@ -471,6 +482,15 @@ class Scene:
         if not (xmax > xmin and ymax > ymin):
             raise SceneError("bounds", f"empty workspace {list(self.bounds)}: need xmax > xmin and ymax > ymin")
         bbox = self.bounds_polygon
+        if not obstacles_plainly_valid(self.obstacles, bbox, BLOCKS):
+            self._check_obstacles(bbox)
+        if self.tour is not None:
+            check_waypoints(self, self.tour.waypoints, where="tour.waypoints", min_count=2)
+
+    def _check_obstacles(self, bbox: shapely.Polygon) -> None:
+        """The obstacle checks of :meth:`validate`, one obstacle at a time, in order: the
+        first fault raises :class:`SceneError` naming it."""
+        xmin, ymin, xmax, ymax = self.bounds
         seen: dict[str, int] = {}
         for i, o in enumerate(self.obstacles):
             where = f"obstacles[{i}] (id {o.id!r})"
@@ -480,7 +500,7 @@ class Scene:
             if o.blocks not in BLOCKS:
                 raise SceneError(f"{where}.blocks", f"unknown value {o.blocks!r}; use one of {', '.join(BLOCKS)}")
             for ring_name, ring in [("polygon", o.polygon)] + [(f"holes[{j}]", h) for j, h in enumerate(o.holes)]:
-                _check_ring(ring, f"{where}.{ring_name}")
+                check_ring(ring, f"{where}.{ring_name}")
             g = o.geometry
             if not g.is_valid:
                 reason = shapely.is_valid_reason(g)
@@ -497,41 +517,22 @@ class Scene:
                     f"{where}.polygon[{k}]",
                     f"vertex {pts[k].tolist()} lies outside the bounds {list(self.bounds)}",
                 )
-        if self.tour is not None:
-            check_waypoints(self, self.tour.waypoints, where="tour.waypoints", min_count=2)
 
 
-def _check_ring(ring: np.ndarray, where: str) -> None:
-    if ring.ndim != 2 or ring.shape[1] != 2:
-        raise SceneError(where, "expected a list of [x, y] points")
-    if not np.all(np.isfinite(ring)):
-        k = int(np.nonzero(~np.isfinite(ring).all(axis=1))[0][0])
-        raise SceneError(f"{where}[{k}]", "non-finite number")
-    distinct = np.unique(ring, axis=0)
-    if len(ring) < 3 or len(distinct) < 3:
-        raise SceneError(where, f"a polygon ring needs at least 3 distinct vertices, has {len(distinct)}")
-    centred = distinct - distinct.mean(axis=0)
-    if np.linalg.matrix_rank(centred, tol=1e-12 * max(1.0, float(np.abs(distinct).max()))) < 2:
-        raise SceneError(where, "zero area: the vertices are collinear")
-    ls = shapely.LinearRing(ring)
-    if not ls.is_simple:
-        # find the first pair of non-adjacent edges that cross, to name the vertex: one
-        # spatial-index query per edge (not all pairs), and no more than about a second
-        n = len(ring)
-        segs = shapely.linestrings(np.stack([ring, np.roll(ring, -1, axis=0)], axis=1))
-        tree = shapely.STRtree(segs)
-        give_up = time.monotonic() + 1.0
-        for i in range(n):
-            hits = tree.query(segs[i], predicate="intersects")
-            hits = np.sort(hits[hits >= i + 2])
-            if i == 0:
-                hits = hits[hits != n - 1]
-            if len(hits):
-                j = int(hits[0])
-                raise SceneError(
-                    f"{where}[{i}]",
-                    f"self-intersecting ring: edge {i}-{(i + 1) % n} crosses edge {j}-{(j + 1) % n}",
-                )
-            if i % 256 == 255 and time.monotonic() > give_up:
-                break
-        raise SceneError(where, "self-intersecting ring")
+def _parse_tour(t: Any) -> Tour:
+    """A scene document's ``tour`` member (waypoints, heading, parameter overrides)."""
+    if not isinstance(t, dict):
+        raise SceneError("tour", "must be an object with 'waypoints'")
+    wps = finite_points(t.get("waypoints", []), "tour.waypoints", min_points=2)
+    hd = t.get("heading_deg")
+    if hd is not None and (isinstance(hd, bool) or not isinstance(hd, (int, float)) or not math.isfinite(hd)):
+        raise SceneError("tour.heading_deg", f"must be a finite number, got {hd!r}")
+    tp = t.get("params") or {}
+    if not isinstance(tp, dict):
+        raise SceneError("tour.params", "must be an object of parameter overrides")
+    try:
+        Params.from_dict(tp, where="tour.params")
+    except ParamsError as e:
+        raise SceneError(e.where, e.message) from None
+    return Tour(wps, None if hd is None else float(hd), dict(tp))
+

@@ -11,8 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from camtrack.scene.model import DEFAULT_LIMITS, Scene, SceneError, SceneLimits
+from camtrack.scene.model import DEFAULT_LIMITS, Scene, SceneError, SceneLimits, Tour
 from camtrack.scene.raster import occupancy_to_obstacles, raster_bounds
+from camtrack.scene.scen import pick_scen_tour
 
 __all__ = ["MovingAIMap", "movingai_to_scene", "read_movingai_map"]
 
@@ -103,7 +104,7 @@ def read_movingai_map(text: str, *, where: str = "map") -> MovingAIMap:
 
 
 def movingai_to_scene(text: str, *, name: str, cell_size: float = 1.0, where: str | None = None,
-                      limits: SceneLimits | None = None) -> Scene:
+                      limits: SceneLimits | None = None, scen: str | None = None) -> Scene:
     """Import a MovingAI ``.map`` as a :class:`Scene`.
 
     Cell (row r, column c) of the file covers ``x in [c, c + 1) * cell_size`` and
@@ -121,18 +122,25 @@ def movingai_to_scene(text: str, *, name: str, cell_size: float = 1.0, where: st
         Side of one cell in scene units, > 0.
     where : str, optional
         Prefix for error locations (defaults to ``name``).
+    limits : SceneLimits, optional
+    scen : str, optional
+        The text of a ``.scen`` file for this map: its longest problem with clearance
+        at both ends becomes the default tour (:func:`camtrack.scene.scen.pick_scen_tour`).
 
     Returns
     -------
     Scene
         Bounds ``[0, 0, W * cell_size, H * cell_size]``; blocked cells (``@ O T``) as
         obstacles ``blocks="both"`` (ids ``blocked-k``), water (``W``) as obstacles
-        ``blocks="motion"``, kind ``"water"`` (ids ``water-k``). No tour.
+        ``blocks="motion"``, kind ``"water"`` (ids ``water-k``). Units ``"cell"`` (a
+        MovingAI grid has no unit of length), ``resolution`` = ``cell_size``; a tour only
+        from ``scen``; the summary in ``extra["import"]``.
 
     Raises
     ------
     SceneError
-        For a malformed map (see :func:`read_movingai_map`) or a bad ``cell_size``.
+        For a malformed map (see :func:`read_movingai_map`) or ``.scen``, or a bad
+        ``cell_size``.
     """
     if not isinstance(name, str):
         raise SceneError("name", "must be a string")
@@ -147,11 +155,28 @@ def movingai_to_scene(text: str, *, name: str, cell_size: float = 1.0, where: st
     obstacles = occupancy_to_obstacles(blocked, blocks="both", id_prefix="blocked", limits=limits, **common)
     obstacles += occupancy_to_obstacles(m.water, blocks="motion", id_prefix="water", kind="water", limits=limits,
                                         **common)
+    summary = {"format": "movingai", "units": "cell", "resolution": float(cell_size),
+               "grid": [m.width, m.height], "blocked": sum(o.kind is None for o in obstacles),
+               "water": sum(o.kind == "water" for o in obstacles), "warnings": []}
+    tour = None
+    if scen is not None:
+        pick = pick_scen_tour(m.passable, scen, where=f"{where or name or 'map'} scen")
+        wps = np.array([[(x + 0.5) * cell_size, (m.height - y - 0.5) * cell_size] for x, y in (pick.start, pick.goal)])
+        tour = Tour(wps)
+        summary["tour"] = {"from": "scen", "line": pick.line, "bucket": pick.bucket, "optimal": pick.optimal,
+                           "candidates": pick.candidates, "problems": pick.problems}
+        if pick.moved:
+            summary["warnings"].append(f"no .scen problem has clearance at both ends: line {pick.line}'s ends moved "
+                                       "to the nearest cells with a free cell all around")
     scene = Scene(
         name=name,
         bounds=raster_bounds(m.passable.shape, origin=(0.0, 0.0), resolution=float(cell_size)),
         obstacles=tuple(obstacles),
+        tour=tour,
+        units="cell",
         description=f"MovingAI grid map, {m.width} x {m.height} cells of {cell_size:g}",
+        extra={"import": summary},
+        resolution=float(cell_size),
     )
     scene.validate(limits=limits)
     return scene

@@ -1,11 +1,14 @@
 """Occupancy rasters to obstacle polygons.
 
-Shared by the grid importers (MovingAI ``.map``, ROS occupancy maps). The raster is
-merged in integer cell coordinates, where every operation is exact: each row's runs of
-blocked cells become boxes, vertically identical runs are merged into taller boxes, and
-``shapely.union_all`` fuses them. The union is then simplified within half a cell (the
-staircase of a diagonal wall becomes a straight edge), repaired, split into polygons
-(holes kept) and only then mapped to world coordinates.
+Shared by the grid importers (MovingAI ``.map``, ROS occupancy maps). The boundary of
+the blocked cells is traced exactly in integer cell coordinates
+(:func:`camtrack.scene.contours.blocked_polygons`: one polygon with holes per
+4-connected region, no overlay), each polygon is simplified on its own within half a
+cell (the staircase of a diagonal wall becomes a straight edge; topology kept within the
+polygon), repaired where needed and only then mapped to world coordinates, all in
+vectorised passes. Simplified obstacles may touch or overlap their neighbours, which the
+scene model allows; their union differs from the blocked cells by at most half a cell
+along the boundary. A 4000 x 4000 map imports in about a second.
 """
 
 from __future__ import annotations
@@ -15,7 +18,9 @@ import math
 import numpy as np
 import shapely
 
+from camtrack.scene.contours import blocked_polygons
 from camtrack.scene.model import BLOCKS, Obstacle, SceneError, SceneLimits
+from camtrack.scene.rings import shoelace
 
 __all__ = ["occupancy_to_obstacles", "polygon_obstacles", "polygon_parts", "raster_bounds"]
 
@@ -31,45 +36,6 @@ def raster_bounds(
     h, w = shape
     x0, y0 = float(origin[0]), float(origin[1])
     return (x0, y0, x0 + w * resolution, y0 + h * resolution)
-
-
-def _runs_to_boxes(blocked: np.ndarray, max_runs: int | None = None) -> np.ndarray:
-    """Merge blocked cells into axis-aligned boxes in cell coordinates.
-
-    Parameters
-    ----------
-    blocked : ndarray of bool, shape (H, W)
-        Row 0 at cell-y 0 (bottom-up).
-
-    Returns
-    -------
-    ndarray of int, shape (n, 4)
-        Boxes ``(c0, r0, c1, r1)``, half-open cell ranges ``[c0, c1) x [r0, r1)``.
-    """
-    h, w = blocked.shape
-    padded = np.zeros((h, w + 2), dtype=np.int8)
-    padded[:, 1:-1] = blocked
-    d = np.diff(padded, axis=1)  # (H, W + 1): +1 at a run start, -1 one past its end
-    if max_runs is not None:
-        runs = int(np.count_nonzero(d == 1))
-        if runs > max_runs:
-            raise SceneError("raster", f"too detailed: {runs} runs of blocked cells exceed the limit of {max_runs} "
-                                       "(from the polygon vertex limit); clean or downsample the map")
-    rs, cs = np.nonzero(d == 1)
-    re, ce = np.nonzero(d == -1)
-    # np.nonzero is row-major, so starts and ends pair up run by run
-    assert np.array_equal(rs, re)
-    if len(rs) == 0:
-        return np.zeros((0, 4), dtype=np.int64)
-    # Merge runs with the same span in consecutive rows into one taller box.
-    order = np.lexsort((rs, ce, cs))  # group by span, then by row
-    rs, cs, ce = rs[order], cs[order], ce[order]
-    new = np.ones(len(rs), dtype=bool)
-    new[1:] = (cs[1:] != cs[:-1]) | (ce[1:] != ce[:-1]) | (rs[1:] != rs[:-1] + 1)
-    first = np.nonzero(new)[0]
-    last = np.r_[first[1:], len(rs)] - 1
-    boxes = np.stack([cs[first], rs[first], ce[first], rs[last] + 1], axis=1)
-    return boxes.astype(np.int64)
 
 
 def occupancy_to_obstacles(
@@ -104,9 +70,10 @@ def occupancy_to_obstacles(
     kind : str or None
         Label put on every obstacle.
     limits : SceneLimits, optional
-        When given, a raster needing more than ``max_vertices / 4`` boxes (each box has
-        four corners; a noisy map gives one per run of blocked cells) is refused before
-        the union, which is the expensive step.
+        When given, a raster whose blocked cells' boundary has more than
+        ``4 * max_vertices`` corners (before simplification; a noisy map has four per
+        speck) is refused once they are counted, before any ring is built; the scene's
+        own vertex limit applies to the simplified polygons.
 
     Returns
     -------
@@ -128,37 +95,48 @@ def occupancy_to_obstacles(
 
     # Cell coordinates, bottom-up: cell row j spans y in [j, j + 1).
     grid = arr[::-1] if row0_is_top else arr
-    boxes = _runs_to_boxes(grid, None if limits is None else 4 * limits.max_vertices)
-    if limits is not None and 4 * len(boxes) > limits.max_vertices:
-        raise SceneError(
-            "raster",
-            f"too detailed: {len(boxes)} runs of blocked cells ({4 * len(boxes)} box corners) exceed the limit of "
-            f"{limits.max_vertices} polygon vertices per scene; clean or downsample the map",
-        )
-    merged = shapely.union_all(shapely.box(boxes[:, 0], boxes[:, 1], boxes[:, 2], boxes[:, 3]))
-    simple = shapely.simplify(merged, 0.5, preserve_topology=True)
-    simple = shapely.make_valid(simple)
-    frame = shapely.box(0, 0, w, h)
-    if not frame.covers(simple):  # simplification only drops vertices; belt and braces
-        simple = shapely.intersection(simple, frame)
+    polys = _repaired(blocked_polygons(grid, max_corners=None if limits is None else 4 * limits.max_vertices))
+    polys = _repaired(shapely.simplify(polys, 0.5, preserve_topology=True))
+    lo, hi = shapely.bounds(polys)[:, :2].min(axis=0), shapely.bounds(polys)[:, 2:].max(axis=0)
+    if lo.min() < 0 or hi[0] > w or hi[1] > h:  # simplification only drops vertices; belt and braces
+        polys = _repaired(shapely.intersection(polys, shapely.box(0, 0, w, h)))
+    x0, y0, res = float(origin[0]), float(origin[1]), float(resolution)
+    world = shapely.transform(polys, lambda c: np.column_stack([x0 + c[:, 0] * res, y0 + c[:, 1] * res]))
+    ok = shapely.is_valid(world)
+    out = _obstacles_from_polygons(world[ok], id_prefix, blocks, kind)
+    for g in world[~ok]:  # float mapping broke a ring: repair, keep the pieces
+        out += polygon_obstacles(g, id_prefix=id_prefix, blocks=blocks, kind=kind, start=len(out))
+    return out
 
-    x0, y0 = float(origin[0]), float(origin[1])
-    res = float(resolution)
+
+def _repaired(polys: np.ndarray) -> np.ndarray:
+    """Valid polygons with area: invalid ones repaired (``make_valid``) and split into their
+    polygonal parts, each oriented (exterior counter-clockwise); parts without area dropped."""
+    polys = np.asarray(polys, dtype=object)
+    bad = ~shapely.is_valid(polys)
+    if bad.any():
+        fixed = [p for g in shapely.make_valid(polys[bad]) for p in polygon_parts(g)]
+        fixed_arr = shapely.orient_polygons(np.array(fixed, dtype=object)) if fixed else np.empty(0, dtype=object)
+        polys = np.concatenate([polys[~bad], fixed_arr])
+    polys = polys[shapely.get_type_id(polys) == shapely.GeometryType.POLYGON]
+    return polys[shapely.area(polys) > 0]
+
+
+def _obstacles_from_polygons(polys: np.ndarray, id_prefix: str, blocks: str, kind: str | None) -> list[Obstacle]:
+    """Obstacles from valid polygons, their rings read in one vectorised pass (zero-area
+    holes dropped); each obstacle keeps its polygon as its geometry."""
+    if len(polys) == 0:
+        return []
+    _, coords, (ring_off, poly_off) = shapely.to_ragged_array(polys)
     out: list[Obstacle] = []
-    for poly in polygon_parts(simple):
-        if poly.area <= 0:
-            continue
-        poly = shapely.orient_polygons(poly)
-        shell = _to_world(np.asarray(poly.exterior.coords)[:-1], x0, y0, res)
-        holes = tuple(
-            _to_world(np.asarray(r.coords)[:-1], x0, y0, res)
-            for r in poly.interiors
-            if shapely.Polygon(r).area > 0
-        )
-        ob = Obstacle(f"{id_prefix}-{len(out)}", shell, holes, blocks, None, kind)
-        if not ob.geometry.is_valid:  # float mapping broke a ring: repair, keep pieces
-            out += polygon_obstacles(ob.geometry, id_prefix=id_prefix, blocks=blocks, kind=kind, start=len(out))
-            continue
+    for k, g in enumerate(polys):
+        r0, r1 = int(poly_off[k]), int(poly_off[k + 1])
+        shell = coords[ring_off[r0] : ring_off[r0 + 1] - 1]
+        holes = tuple(coords[ring_off[r] : ring_off[r + 1] - 1] for r in range(r0 + 1, r1))
+        kept = tuple(hole for hole in holes if shoelace(hole) != 0)
+        ob = Obstacle(f"{id_prefix}-{len(out)}", shell, kept, blocks, None, kind)
+        if len(kept) == len(holes):
+            ob.__dict__["geometry"] = g  # the same polygon the obstacle would build
         out.append(ob)
     return out
 
@@ -179,11 +157,6 @@ def _checked_raster(blocked: np.ndarray, origin: tuple[float, float], resolution
     if blocks not in BLOCKS:
         raise SceneError("raster.blocks", f"unknown value {blocks!r}; use one of {', '.join(BLOCKS)}")
     return arr
-
-
-def _to_world(ring: np.ndarray, x0: float, y0: float, res: float) -> np.ndarray:
-    """Map cell coordinates, shape (n, 2), to world coordinates, shape (n, 2)."""
-    return np.column_stack([x0 + ring[:, 0] * res, y0 + ring[:, 1] * res])
 
 
 def polygon_parts(g: shapely.Geometry) -> list[shapely.Polygon]:

@@ -121,9 +121,10 @@ def read_pgm(data: bytes, *, where: str = "image") -> np.ndarray:
 
 
 def _read_image(data: bytes, *, where: str) -> tuple[np.ndarray, np.ndarray | None]:
-    """Decode a map image: ``(grey (H, W) float 0..255, alpha (H, W) uint8 or None)``."""
+    """Decode a map image: ``(grey (H, W) 0..255, alpha (H, W) uint8 or None)``; grey is
+    uint8 for 8-bit grey images (PGM, mode L), float otherwise (colour means, 16 bits)."""
     if data[:2] in (b"P5", b"P2"):
-        return read_pgm(data, where=where).astype(np.float64), None
+        return read_pgm(data, where=where), None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
@@ -154,7 +155,7 @@ def _read_image(data: bytes, *, where: str) -> tuple[np.ndarray, np.ndarray | No
         top = 65535.0 if img.mode.startswith("I;16") else max(float(arr.max()), 1.0)
         grey = arr * (255.0 / top)
     elif img.mode in ("L", "1"):
-        grey = np.asarray(img.convert("L")).astype(np.float64)
+        grey = np.asarray(img.convert("L"))
     else:
         grey = np.asarray(img.convert("RGB")).astype(np.float64).mean(axis=2)
     return grey, alpha
@@ -242,14 +243,34 @@ def classify(
     Parameters
     ----------
     grey : ndarray, shape (H, W)
-        Pixel values 0..255.
+        Pixel values 0..255 (uint8 images go through a 256-entry table, with the same
+        result as their float values).
     alpha : ndarray of uint8, shape (H, W), optional
 
     Returns
     -------
     occupied, unknown : ndarray of bool, shape (H, W)
     """
-    g = np.asarray(grey, dtype=np.float64)
+    if np.asarray(grey).dtype == np.uint8:
+        # 256 values: classify each once with the float arithmetic, then look the pixels up
+        occ_lut, unk_lut = _classify_float(np.arange(256, dtype=np.float64), negate, occupied_thresh, free_thresh,
+                                           mode)
+        g8 = np.asarray(grey)
+        occupied, free = occ_lut[g8], ~(occ_lut | unk_lut)[g8]
+    else:
+        occupied, unknown = _classify_float(np.asarray(grey, dtype=np.float64), negate, occupied_thresh,
+                                            free_thresh, mode)
+        free = ~occupied & ~unknown
+    if mode == "scale" and alpha is not None:
+        free &= alpha == 255
+        occupied &= alpha == 255
+    unknown = ~occupied & ~free
+    return occupied, unknown
+
+
+def _classify_float(g: np.ndarray, negate: bool, occupied_thresh: float, free_thresh: float,
+                    mode: str) -> tuple[np.ndarray, np.ndarray]:
+    """Occupied and unknown masks of float pixel values (alpha not considered)."""
     if mode == "raw":
         unknown_raw = g > 100
         p = g / 100.0
@@ -258,11 +279,7 @@ def classify(
         p = g / 255.0 if negate else (255.0 - g) / 255.0
     occupied = (p > occupied_thresh) & ~unknown_raw
     free = (p < free_thresh) & ~unknown_raw
-    if mode == "scale" and alpha is not None:
-        free &= alpha == 255
-        occupied &= alpha == 255
-    unknown = ~occupied & ~free
-    return occupied, unknown
+    return occupied, ~occupied & ~free
 
 
 # ---------------------------------------------------------------------- scenes
@@ -284,7 +301,8 @@ def ros_map_to_scene(yaml_text: str, image_bytes: bytes, *, name: str, where: st
     Returns
     -------
     Scene
-        Bounds ``[ox, oy, ox + W * resolution, oy + H * resolution]``.
+        Bounds ``[ox, oy, ox + W * resolution, oy + H * resolution]``, units ``"m"``,
+        ``resolution`` the map's; the summary in ``extra["import"]``.
 
     Raises
     ------
@@ -309,11 +327,19 @@ def ros_map_to_scene(yaml_text: str, image_bytes: bytes, *, name: str, where: st
     obstacles = occupancy_to_obstacles(occupied, id_prefix="occ", limits=limits, **common)
     obstacles += occupancy_to_obstacles(unknown, id_prefix="unknown", kind="unknown", limits=limits, **common)
     h, w = grey.shape
+    summary = {"format": "ros", "units": "m", "resolution": res, "grid": [w, h],
+               "occupied": sum(o.kind is None for o in obstacles), "unknown": sum(o.kind == "unknown" for o in obstacles),
+               "warnings": []}
+    if not (~occupied & ~unknown).any():
+        summary["warnings"].append("the map has no free pixel: nowhere to walk")
     scene = Scene(
         name=name,
         bounds=raster_bounds((h, w), origin=(ox, oy), resolution=res),
         obstacles=tuple(obstacles),
+        units="m",
         description=f"ROS occupancy map {meta['image']}, {w} x {h} px at {res:g} m/px",
+        extra={"import": summary},
+        resolution=res,
     )
     scene.validate(limits=limits)
     return scene
