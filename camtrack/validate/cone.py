@@ -1,0 +1,168 @@
+"""The visibility cone at every instant of an interval: a sound proof by convex hulls and
+bisection.
+
+**The cone.** At ``tau`` it is the triangle ``T(tau)`` with apex ``C(tau)`` and base the segment
+of length ``s`` (``must_see_width``) centred on ``G(tau)``, perpendicular to the camera-guide
+line: base ends ``E+-(tau) = G(tau) +- (s/2) n(tau)``, ``n(tau)`` the unit normal of
+``D(tau) = C(tau) - G(tau)``. ``C``, ``G`` and ``D`` are linear in ``tau`` (see
+:mod:`camtrack.validate.motion`); only ``n`` is not.
+
+**The enclosure.** Split the triangle at ``G`` into its halves ``T+-(tau)``, each the
+triangle ``C(tau), G(tau), E+-(tau)``. For a sub-interval ``[a, b]`` let
+
+    H+- = conv{C(a), C(b), G(a), G(b), E+-(a), E+-(b)},
+    eps = (s/2) * (b - a)^2 / 8 * M,   M >= max over [a, b] of |n''(tau)|.
+
+*Claim:* ``T+-(tau)`` lies in ``H+- (+) disc(eps)`` for every ``tau`` in ``[a, b]``, so if
+``distance(H+-, O) > eps`` for both halves, no cone of ``[a, b]`` meets the obstacle ``O``.
+
+*Proof.* Write ``lam = (tau - a) / (b - a)`` and, for any function ``f``, ``f~(tau) = (1 - lam)
+f(a) + lam f(b)`` (the chord). A point of ``T+(tau)`` is ``P = (1 - x) C + x (G + y (s/2) n)``
+with ``x, y`` in [0, 1], all at ``tau``. Since ``C`` and ``G`` are linear, ``C = C~`` and ``G = G~``,
+so ``P = P~ + x y (s/2) (n - n~)`` where ``P~ = (1 - lam) P(a) + lam P(b)`` is the chord of the
+points with the same ``x, y`` at ``a`` and ``b``: those lie in ``T+(a)`` and ``T+(b)``, so ``P~``
+lies in ``H+``. The chord error of a twice differentiable vector function is at most
+``(b - a)^2 / 8 * max |f''|`` (apply the scalar bound ``(tau - a)(b - tau) / 2 * max|g''|`` to
+``e . (f - f~)`` for every unit ``e``), so ``|P - P~| <= (s/2) (b - a)^2 / 8 * M = eps``.
+Likewise for ``T-``. *Bound on* ``M``: ``n`` turns with ``D``; with ``psi`` the angle of ``D``,
+``psi' = c / q`` and ``psi'' = -2 c (D . V) / q^2`` (``c = D_k x V``, ``q = |D|^2``), and ``|n''|^2 =
+psi''^2 + psi'^4 <= (2 |c| |V| / d^3)^2 + (c^2 / d^4)^2`` with ``d`` the exact minimum of ``|D|``
+over ``[a, b]``. (The chord error, unlike a single hull of whole cones, shrinks with the square
+of the sub-interval, so the bisection converges fast.)
+
+**The method** (``cone_interval_violations``), per interval ``k`` and view-blocking obstacle:
+
+1. the exact cones at the samples (the interval's ends): a hit is a violation at that end;
+2. otherwise the enclosure of ``[0, 1]``; clear (distance > ``eps + CONE_TOL``) proves it;
+3. otherwise bisect: at the midpoint the interpolated poses are exact and the exact cone
+   (shapely, touching counts) is checked; a hit is a violation at that instant; each half
+   is tried again by its own enclosure, down to ``CONE_DEPTH`` halvings (sub-intervals of
+   ``2**-CONE_DEPTH`` of the interval). A pair still unproved there, or with more than
+   ``CONE_PIECES`` unproved sub-intervals at one depth, is reported *not proved*
+   (``Violation.unproved``): conservative, an ``ok`` plan must be proved.
+
+``CONE_TOL`` (1e-9 scene units) is added to ``eps`` so that rounding in the distances can
+only make the proof fail, never pass wrongly. A camera within 1e-9 of the guide's centre
+has no cone direction: such an interval is never proved (the distance check names it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from camtrack.geometry import cone_triangles
+from camtrack.scene import Scene
+from camtrack.validate.motion import Motion
+from camtrack.validate.pieces import Pieces, pieces
+from camtrack.validate.report import Violation
+from camtrack.validate.samples import TOL
+
+__all__ = ["CONE_DEPTH", "CONE_PIECES", "CONE_TOL", "cone_interval_violations"]
+
+#: Halvings of an interval before an unproved cone is reported as not proved.
+CONE_DEPTH = 16
+#: Most unproved sub-intervals of one (interval, obstacle) pair at one depth.
+CONE_PIECES = 256
+#: Margin (scene units) the enclosure must keep beyond ``eps`` to prove an interval.
+CONE_TOL = 1e-9
+
+
+def _enclosures(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, width: float):
+    """The two half-cone hulls (each an array of geometries) and ``eps`` of sub-intervals
+    ``[a, b]`` of intervals ``k``."""
+    ga, ca = mo.at(k, a)
+    gb, cb = mo.at(k, b)
+    ta, tb = cone_triangles(ca, ga, width), cone_triangles(cb, gb, width)
+    hulls = []
+    for e in (1, 2):  # base end E+ (vertex 1) and E- (vertex 2)
+        pts = np.stack([ca, cb, ga, gb, ta[:, e], tb[:, e]], axis=1)
+        hulls.append(shapely.convex_hull(shapely.multipoints(pts)))
+    d, _ = mo.distance_min(k, a, b)
+    v = mo.v[k]
+    c = np.abs(mo.d0[k, 0] * v[:, 1] - mo.d0[k, 1] * v[:, 0])
+    vn = np.hypot(v[:, 0], v[:, 1])
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        m = np.hypot(2 * c * vn / d ** 3, (c / d ** 2) ** 2)
+        m = np.where(c == 0, 0.0, m)  # D keeps its direction: n is constant
+    m = np.where(d > TOL, m, np.inf)
+    eps = (width / 2) * (b - a) ** 2 / 8 * m
+    return hulls[0], hulls[1], eps
+
+
+def _unproved(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, j: np.ndarray, geoms: np.ndarray,
+              width: float) -> np.ndarray:
+    """Which sub-intervals' enclosures come within ``eps + CONE_TOL`` of their obstacle ``j``."""
+    h1, h2, eps = _enclosures(mo, k, a, b, width)
+    lim = eps + CONE_TOL
+    return (shapely.distance(h1, geoms[j]) <= lim) | (shapely.distance(h2, geoms[j]) <= lim) | ~np.isfinite(eps)
+
+
+def _sample_hits(mo: Motion, index: Pieces, width: float) -> tuple[np.ndarray, np.ndarray]:
+    """(sample, obstacle) pairs of exact sample cones that meet an obstacle."""
+    g = np.vstack([mo.g0, mo.g1[-1:]])
+    c = np.vstack([mo.c0, mo.c1[-1:]])
+    tri = cone_triangles(c, g, width)
+    polys = shapely.polygons(np.concatenate([tri, tri[:, :1]], axis=1))
+    return index.query(polys, "intersects")
+
+
+def cone_interval_violations(scene: Scene, mo: Motion, width: float, out: list[Violation], *,
+                             depth: int = CONE_DEPTH) -> None:
+    """The visibility cone clear of every view-blocking obstacle at every instant of every
+    interval, by the method of the module docstring; one violation per (interval, obstacle)."""
+    view = scene.view_obstacles
+    if not view or mo.m == 0:
+        return
+    nv = len(view)
+    index = pieces(scene, "view")
+    geoms = index.geoms
+    found: dict[int, tuple[float, str]] = {}  # k * nv + j -> (tau, "hit" | "depth" | "pieces")
+    for s, j in zip(*(x.tolist() for x in _sample_hits(mo, index, width))):
+        for k, tau in ((s, 0.0), (s - 1, 1.0)):
+            if 0 <= k < mo.m and (k * nv + j not in found or found[k * nv + j][0] > tau):
+                found[k * nv + j] = (tau, "hit")
+    # level 0: the enclosures of whole intervals, queried against every obstacle at once
+    ks = np.arange(mo.m)
+    h1, h2, eps = _enclosures(mo, ks, np.zeros(mo.m), np.ones(mo.m), width)
+    reach = np.where(np.isfinite(eps), eps, np.hypot(scene.width, scene.height)) + CONE_TOL
+    key = np.unique(np.concatenate([(lambda q: q[0] * nv + q[1])(index.query(h, "dwithin", reach)) for h in (h1, h2)]))
+    key = key[~np.isin(key, list(found))]
+    a, b = np.zeros(len(key)), np.ones(len(key))
+    for _ in range(depth):
+        if len(key) == 0:
+            break
+        uniq, counts = np.unique(key, return_counts=True)
+        for kj in uniq[counts > CONE_PIECES].tolist():  # too many pieces: give up on the pair
+            i = int(np.argmax(key == kj))
+            found[kj] = ((a[i] + b[i]) / 2, "pieces")
+        key, a, b = _drop_found(found, key, a, b)
+        mid = (a + b) / 2
+        g, c = mo.at(key // nv, mid)
+        tri = cone_triangles(c, g, width)
+        hit = shapely.intersects(shapely.polygons(np.concatenate([tri, tri[:, :1]], axis=1)), geoms[key % nv])
+        for i in np.nonzero(hit)[0][np.argsort(mid[hit], kind="stable")].tolist():
+            found.setdefault(int(key[i]), (float(mid[i]), "hit"))
+        key, a, b, mid = _drop_found(found, key, a, b, mid)
+        key = np.concatenate([key, key])
+        a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
+        still = _unproved(mo, key // nv, a, b, key % nv, geoms, width)
+        key, a, b = key[still], a[still], b[still]
+    for kj, aa, bb in zip(key.tolist(), a.tolist(), b.tolist()):
+        found.setdefault(kj, ((aa + bb) / 2, "depth"))
+    for kj in sorted(found):
+        kk, jj = divmod(kj, nv)
+        tau, how = found[kj]
+        oid = view[jj].id
+        what = {"hit": f"view-blocking obstacle {oid!r} cuts the visibility cone",
+                "depth": f"not proved clear of view-blocking obstacle {oid!r}: the cone's enclosure still comes "
+                         f"within eps + {CONE_TOL:g} of it after {depth} halvings",
+                "pieces": f"not proved clear of view-blocking obstacle {oid!r}: more than {CONE_PIECES} "
+                          f"sub-intervals stay unproved at one depth"}[how]
+        out.append(Violation("occlusion", what, None, float(mo.time(kk, tau)), kk, float(tau), oid, how != "hit"))
+
+
+def _drop_found(found: dict[int, tuple[float, str]], key: np.ndarray, *arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The items whose (interval, obstacle) pair has no answer yet."""
+    live = ~np.isin(key, np.fromiter(found, dtype=np.int64, count=len(found)))
+    return (key[live],) + tuple(x[live] for x in arrays)
