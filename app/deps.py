@@ -1,5 +1,10 @@
 """Dependencies shared by the routers: the app's state (settings, store, catalogue, planning
-pool, plan service) and the optional API key."""
+pool, plan service) and the optional API key.
+
+The getters are ``async`` (FastAPI would otherwise run each in a worker thread, a thread hop
+per dependency per request); :func:`require_api_key` is the one API-key check of every REST
+write (the viewer's endpoints and tours use it too): keep its name and behaviour.
+"""
 
 from __future__ import annotations
 
@@ -20,23 +25,23 @@ _api_key_header = APIKeyHeader(name="X-API-Key", auto_error=False,
                                description="Needed by write endpoints when the service has an API key set")
 
 
-def get_settings(request: Request) -> Settings:
+async def get_settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
-def get_store(request: Request) -> Store:
+async def get_store(request: Request) -> Store:
     return request.app.state.store
 
 
-def get_catalog(request: Request) -> SceneCatalog:
+async def get_catalog(request: Request) -> SceneCatalog:
     return request.app.state.catalog
 
 
-def get_pool(request: Request) -> PlanningPool:
+async def get_pool(request: Request) -> PlanningPool:
     return request.app.state.pool
 
 
-def get_service(request: Request) -> PlanService:
+async def get_service(request: Request) -> PlanService:
     return request.app.state.service
 
 

@@ -14,7 +14,9 @@ Other service errors, each its own small class:
 - :class:`Conflict` (:class:`SceneConflict`) -> 409 ``{"detail": message}``;
 - :class:`ServiceBusy` -> 503 ``{"detail": {"error": "busy", "message": ...}}`` with
   ``Retry-After``;
-- :class:`PlanTimeout` -> 504 ``{"detail": {"error": "timeout", "message": ...}}``.
+- :class:`PlanTimeout` -> 504 ``{"detail": {"error": "timeout", "message": ...}}``;
+- :class:`ClientGone` -> 499 (nginx's "client closed request"): the client disconnected
+  and its plan was cancelled; nobody reads this answer, it is for the logs.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from starlette.responses import JSONResponse
 
 from camtrack.errors import FieldError
 
-__all__ = ["Conflict", "LimitError", "NotFound", "PlanNotFound", "PlanTimeout", "SceneConflict", "ServiceBusy",
+__all__ = ["ClientGone", "Conflict", "LimitError", "NotFound", "PlanNotFound", "PlanTimeout", "SceneConflict", "ServiceBusy",
            "ServiceError", "ServiceFieldError", "document_error_responses", "install_handlers", "where_to_loc"]
 
 _ID_NOTE = re.compile(r"\s*\(id '(?:[^'\\]|\\.)*'\)|\s*\(id \"(?:[^\"\\]|\\.)*\"\)")
@@ -51,12 +53,15 @@ class ServiceFieldError(FieldError):
     """A field of the request body that the service refuses (the library's errors aside).
 
     ``where`` is a path into the body as in the library (``"file"``, ``"scene.obstacles"``;
-    ``""`` for the body as a whole); ``type`` is the 422 entry's ``type``.
+    ``""`` for the body as a whole); ``type`` is the 422 entry's ``type``; ``source`` the
+    first element of its ``loc``: ``"body"``, or ``"header"`` / ``"query"`` with ``where``
+    the header's or parameter's name.
     """
 
-    def __init__(self, where: str, message: str, type_: str = "value_error") -> None:
+    def __init__(self, where: str, message: str, type_: str = "value_error", *, source: str = "body") -> None:
         super().__init__(where, message)
         self.type = type_
+        self.source = source
 
 
 class LimitError(ServiceFieldError):
@@ -97,11 +102,19 @@ class PlanTimeout(ServiceError):
 
 
 class ServiceBusy(ServiceError):
-    """Every planning worker is busy; retry after ``retry_after`` seconds."""
+    """No planning worker within reach; retry after ``retry_after`` seconds.
 
-    def __init__(self, message: str, retry_after: int) -> None:
+    ``reason`` is ``"queue_full"`` or ``"queue_wait"`` (see :mod:`app.planning`).
+    """
+
+    def __init__(self, message: str, retry_after: int, *, reason: str = "queue_full") -> None:
         super().__init__(message)
         self.retry_after = retry_after
+        self.reason = reason
+
+
+class ClientGone(ServiceError):
+    """The client disconnected before its answer; its plan was cancelled."""
 
 
 # -- the handlers: the only mapping to HTTP -------------------------------------------------
@@ -110,7 +123,9 @@ def validation_body(loc: list[str | int], msg: str, type_: str = "value_error") 
 
 
 def _field_error(request: Request, exc: FieldError) -> JSONResponse:
-    body = validation_body(["body", *where_to_loc(exc.where)], exc.message, getattr(exc, "type", "value_error"))
+    source = getattr(exc, "source", "body")
+    loc = ["body", *where_to_loc(exc.where)] if source == "body" else [source, exc.where]
+    body = validation_body(loc, exc.message, getattr(exc, "type", "value_error"))
     return JSONResponse(body, status_code=422)
 
 
@@ -131,12 +146,17 @@ def _busy(request: Request, exc: ServiceBusy) -> JSONResponse:
                         headers={"Retry-After": str(exc.retry_after)})
 
 
+def _gone(request: Request, exc: ClientGone) -> JSONResponse:
+    return JSONResponse({"detail": exc.message}, status_code=499)
+
+
 def install_handlers(app: FastAPI) -> None:
     app.add_exception_handler(FieldError, _field_error)
     app.add_exception_handler(NotFound, _not_found)
     app.add_exception_handler(Conflict, _conflict)
     app.add_exception_handler(PlanTimeout, _timeout)
     app.add_exception_handler(ServiceBusy, _busy)
+    app.add_exception_handler(ClientGone, _gone)
 
 
 _MESSAGE_REF = {"$ref": "#/components/schemas/Message"}

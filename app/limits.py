@@ -1,5 +1,6 @@
 """Request limits: the body size (a pure ASGI middleware answering 413 past
-``max_body_bytes``) and the size of scenes and plans (422 naming the field).
+``max_body_bytes``), the size of scenes and plans, and the size of a search, estimated
+before it is queued (422 naming the field).
 
 The middleware checks ``Content-Length`` up front and also counts the bytes actually
 streamed (a chunked body has no length, and a client may lie about it).
@@ -14,10 +15,12 @@ from starlette.exceptions import HTTPException
 from starlette.responses import JSONResponse
 
 from app.errors import LimitError
+from camtrack.estimate import SearchSize, SizeLimits, check_size, estimate
 from camtrack.params import Params
-from camtrack.scene import SceneError, SceneLimits, count_points
+from camtrack.scene import Scene, SceneError, SceneLimits, count_points
 
-__all__ = ["BodyLimitMiddleware", "BodyTooLarge", "check_inline_scene", "limit_params", "scene_limits"]
+__all__ = ["BodyLimitMiddleware", "BodyTooLarge", "check_inline_scene", "check_search_size", "limit_params",
+           "scene_limits", "size_limits"]
 
 
 class BodyTooLarge(HTTPException):
@@ -113,3 +116,20 @@ def limit_params(params: Params, given: Any, settings: Any) -> Params:
                              f"max_steps {params.max_steps} exceeds the limit of {settings.max_plan_steps} steps")
         params = replace(params, max_steps=settings.max_plan_steps)
     return params
+
+
+def size_limits(settings: Any) -> SizeLimits:
+    """The library's :class:`SizeLimits` from the service settings."""
+    return SizeLimits(max_nodes=settings.max_search_nodes, max_memory_bytes=settings.max_search_bytes,
+                      max_steps=settings.max_plan_steps)
+
+
+def check_search_size(scene: Scene, waypoints: Any, params: Params, settings: Any) -> SearchSize:
+    """Estimate the search of touring ``waypoints`` (None: the scene's tour) and refuse it
+    at once when it passes the limits: the library's :class:`ParamsError` names the
+    parameter to change, the estimate and the limit (422). Returns the estimate."""
+    if waypoints is None:
+        waypoints = scene.tour.waypoints if scene.tour is not None else ()
+    size = estimate(scene, waypoints, params)
+    check_size(size, params, size_limits(settings))
+    return size

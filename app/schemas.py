@@ -20,7 +20,7 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from camtrack.documents import (GeoJSONDocument, ParamsOverrides, PlanDocument, PlanRequestDocument, Sample,
-                                SceneDocument, Waypoint, WeightsOverrides)
+                                SceneDocument, Waypoint, WeightsOverrides, doc_field)
 
 __all__ = [
     "GeoJSONDocument", "Health", "Message", "ParamsIn", "PlanCreate", "PlanPage", "PlanPublic", "PlanSummary",
@@ -47,28 +47,31 @@ class SceneUpload(BaseModel):
     JSON, GeoJSON), companion files under any other name (e.g. the ROS map image), and an
     optional ``name``."""
 
-    file: bytes = Field(json_schema_extra={"format": "binary"})
-    files: list[bytes] | None = Field(None, json_schema_extra={"items": {"type": "string", "format": "binary"}})
-    name: str | None = None
+    file: bytes = Field(description="The scene file; its name (at most max_name_chars printable characters) "
+                                    "picks the format", json_schema_extra={"format": "binary"})
+    files: list[bytes] | None = Field(None, description="Companion files under any other field name (a ROS map "
+                                                        "image)",
+                                      json_schema_extra={"items": {"type": "string", "format": "binary"}})
+    name: str | None = Field(None, description="The scene's name, overriding the file's (printable characters)")
 
 
 class ScenePublic(BaseModel):
     """A scene's summary."""
 
-    id: str
-    name: str
-    bounds: list[float]
-    obstacle_count: int
-    has_tour: bool
-    bundled: bool
-    units: str
-    sha256: str
-    source_format: str
-    created_at: datetime | None = None
+    id: str = Field(description="The scene's id: a bundled scene's file stem, or an upload's slug and suffix")
+    name: str = Field(description="The scene's name")
+    bounds: list[float] = doc_field("[xmin, ymin, xmax, ymax] of the workspace.", unit="scene units")
+    obstacle_count: int = doc_field("How many obstacles the scene has.", unit="count")
+    has_tour: bool = Field(description="Whether the scene has a default tour")
+    bundled: bool = Field(description="A bundled scene (read-only) rather than an upload")
+    units: str = Field(description="The name of the scene unit (m, cm, unit, ...)")
+    sha256: str = Field(description="Hash of the scene's canonical JSON document")
+    source_format: str = Field(description="The format it was imported from (camtrack.scene/1, geojson, ros, ...)")
+    created_at: datetime | None = Field(None, description="When it was uploaded (UTC); null for bundled scenes")
 
 
 class SceneList(BaseModel):
-    items: list[ScenePublic]
+    items: list[ScenePublic] = Field(description="Bundled scenes, then uploads newest first")
 
 
 # -- plans -------------------------------------------------------------------------
@@ -86,7 +89,7 @@ class PlanCreate(PlanRequestDocument):
 class ReplanCreate(_In):
     """Replan from ``from_t`` on; ``weights`` / ``params`` merge over the plan's own."""
 
-    from_t: float = Field(description="Seconds into the tour; rounded to the nearest sample before the plan's end")
+    from_t: float = doc_field("Time into the tour; rounded to the nearest sample before the plan's end.", unit="s")
     weights: WeightsIn | None = Field(None, description="merged over the plan's own weights")
     params: ParamsIn | None = Field(None, description="merged over the plan's own params; dt cannot change")
     waypoints: Annotated[list[Waypoint], Field(min_length=1)] | None = Field(
@@ -104,44 +107,56 @@ class PlanPublic(PlanDocument):
 
 
 class PlanSummary(BaseModel):
-    id: str
-    scene_id: str | None
-    created_at: datetime
-    status: str
-    planner: str
-    cost: float
-    planning_ms: float
-    n_samples: int
-    parent_id: str | None
+    """A stored plan without its samples."""
+
+    id: str = Field(description="The plan's id: 12 url-safe characters")
+    scene_id: str | None = Field(description="The stored scene's id; null for a plan of an inline scene")
+    created_at: datetime = Field(description="When the plan was stored (UTC)")
+    status: str = Field(description="ok or infeasible")
+    planner: str = Field(description="bfp or optimal")
+    cost: float = doc_field("The plan's cost, eq. (1) over its samples.", unit="cost units")
+    planning_ms: float = doc_field("The library's planning time.", unit="ms")
+    n_samples: int = doc_field("Samples of the plan.", unit="count")
+    parent_id: str | None = Field(description="The plan it was replanned from, if any")
 
 
 class PlanPage(BaseModel):
-    items: list[PlanSummary]
-    total: int
-    limit: int
-    offset: int
+    """One page of plan summaries, newest first."""
+
+    items: list[PlanSummary] = Field(description="The summaries of this page")
+    total: int = doc_field("Plans matching the filter, on every page.", unit="count")
+    limit: int = doc_field("The page size asked for.", unit="count")
+    offset: int = doc_field("Summaries skipped before this page.", unit="count")
 
 
 # -- misc --------------------------------------------------------------------------
 class Health(BaseModel):
-    status: Literal["ok"]
-    version: str
-    database: str
-    bundled_scenes: int
-    planning_workers: int
-    planning_busy: int
+    """The service is up and its database answers."""
+
+    status: Literal["ok"] = Field(description="Always ok (an unhealthy service does not answer 200)")
+    version: str = Field(description="camtrack's version")
+    database: str = Field(description="ok: the database answered a query")
+    bundled_scenes: int = doc_field("Bundled scenes served.", unit="count")
+    planning_workers: int = doc_field("Planning workers (max_concurrent_plans).", unit="count")
+    planning_busy: int = doc_field("Planning workers at work now.", unit="count")
+    planning_queued: int = doc_field("Plans waiting for a worker now.", unit="count")
+    queue_limit: int = doc_field("Plans that may wait for a worker (max_queue).", unit="count")
 
 
 class ServiceErrorBody(BaseModel):
-    error: Literal["timeout", "busy"]
-    message: str
+    """What went wrong, for the client's logic (``error``) and for people (``message``)."""
+
+    error: Literal["timeout", "busy"] = Field(description="timeout: the deadline passed; busy: retry later")
+    message: str = Field(description="What happened, in plain words")
 
 
 class ServiceError(BaseModel):
     """503 / 504: ``{"detail": {"error": "timeout" | "busy", "message": ...}}``."""
 
-    detail: ServiceErrorBody
+    detail: ServiceErrorBody = Field(description="The error")
 
 
 class Message(BaseModel):
-    detail: str
+    """An error answer: ``{"detail": message}``."""
+
+    detail: str = Field(description="What is wrong, in plain words")

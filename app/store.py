@@ -2,8 +2,14 @@
 
 SQLite by default (WAL journal, foreign keys on, a busy timeout); any SQLAlchemy URL
 works, and several instances may share one PostgreSQL database
-(``postgresql+psycopg://...``; tables are created under an advisory lock). Documents are stored as orjson text next to indexed summary columns. Every write
-is one transaction: a crash leaves either the whole row or nothing.
+(``postgresql+psycopg://...``; tables are created, and older tables given their new
+columns, under an advisory lock). Documents are stored as orjson text next to indexed
+summary columns. Every write is one transaction: a crash leaves either the whole row or
+nothing.
+
+Plans may expire: a draft (``X-Camtrack-Draft: 1``) has ``expires_at`` set; an expired
+plan is invisible at once (:meth:`Store.get_plan`, :meth:`Store.list_plans`) and deleted
+by :meth:`Store.purge`, which also applies the optional retention of the other plans.
 """
 
 from __future__ import annotations
@@ -15,7 +21,8 @@ from pathlib import Path
 from typing import Any
 
 import orjson
-from sqlalchemy import (DateTime, Float, Integer, String, Text, create_engine, delete, event, func, select, text)
+from sqlalchemy import (DateTime, Float, Integer, String, Text, create_engine, delete, event, func, inspect, or_,
+                        select, text)
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import IntegrityError, OperationalError, ProgrammingError
 from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
@@ -66,6 +73,7 @@ class PlanRow(Base):
     parent_id: Mapped[str | None] = mapped_column(String(32), index=True)
     doc: Mapped[str] = mapped_column(Text)  # the camtrack.plan/1 document
     scene_doc: Mapped[str | None] = mapped_column(Text)  # inline scenes only
+    expires_at: Mapped[datetime | None] = mapped_column(DateTime, index=True, default=None)  # drafts only
 
 
 @dataclass(frozen=True)
@@ -92,8 +100,22 @@ def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
     cur.close()
 
 
+#: Columns added since the first release: (table, column, SQL type), added to older databases.
+_ADDED_COLUMNS = (("plans", "expires_at", "TIMESTAMP"),)
+
+
+def _migrate(conn: Any) -> None:
+    """Give tables made by an older camtrack the columns (and indexes) added since."""
+    insp = inspect(conn)
+    for table, column, sql_type in _ADDED_COLUMNS:
+        if column not in {c["name"] for c in insp.get_columns(table)}:
+            conn.execute(text(f"ALTER TABLE {table} ADD COLUMN {column} {sql_type}"))
+            conn.execute(text(f"CREATE INDEX IF NOT EXISTS ix_{table}_{column} ON {table} ({column})"))
+
+
 def _create_tables(engine: Engine, attempts: int = 5) -> None:
-    """``create_all``, safe when several instances start at once on one database.
+    """``create_all`` and :func:`_migrate`, safe when several instances start at once on one
+    database.
 
     On PostgreSQL the DDL runs under a transaction-scoped advisory lock, so two
     processes cannot both try to create the same table; other backends retry a
@@ -101,12 +123,11 @@ def _create_tables(engine: Engine, attempts: int = 5) -> None:
     """
     for attempt in range(attempts):
         try:
-            if engine.dialect.name == "postgresql":
-                with engine.begin() as conn:
+            with engine.begin() as conn:
+                if engine.dialect.name == "postgresql":
                     conn.execute(text("SELECT pg_advisory_xact_lock(724215)"))
-                    Base.metadata.create_all(conn)
-            else:
-                Base.metadata.create_all(engine)
+                Base.metadata.create_all(conn)
+                _migrate(conn)
             return
         except (OperationalError, ProgrammingError, IntegrityError):
             if attempt == attempts - 1:
@@ -165,14 +186,17 @@ class Store:
             s.add(row)
 
     def get_plan(self, plan_id: str) -> PlanRow | None:
+        """The plan, unless there is none or it has expired."""
         with self.session() as s:
-            return s.scalars(select(PlanRow).where(PlanRow.id == plan_id)).first()
+            return s.scalars(select(PlanRow).where(PlanRow.id == plan_id, _live(utcnow()))).first()
 
     def list_plans(self, *, scene_id: str | None, limit: int, offset: int) -> tuple[list[PlanMeta], int]:
+        """Live plans, newest first, and how many there are (``scene_id``: only its plans)."""
         cols = (PlanRow.id, PlanRow.scene_id, PlanRow.created_at, PlanRow.status, PlanRow.planner, PlanRow.cost,
                 PlanRow.planning_ms, PlanRow.n_samples, PlanRow.parent_id)
-        q = select(*cols)
-        cq = select(func.count()).select_from(PlanRow)
+        live = _live(utcnow())
+        q = select(*cols).where(live)
+        cq = select(func.count()).select_from(PlanRow).where(live)
         if scene_id is not None:
             q = q.where(PlanRow.scene_id == scene_id)
             cq = cq.where(PlanRow.scene_id == scene_id)
@@ -185,6 +209,29 @@ class Store:
     def delete_plan(self, plan_id: str) -> bool:
         with self._session.begin() as s:
             return s.execute(delete(PlanRow).where(PlanRow.id == plan_id)).rowcount > 0
+
+    def count_plans(self) -> int:
+        """Every stored row, expired drafts not yet purged included."""
+        with self.session() as s:
+            return int(s.execute(select(func.count()).select_from(PlanRow)).scalar_one())
+
+    def purge(self, now: datetime, *, older_than: datetime | None = None) -> tuple[int, int]:
+        """Delete expired drafts and, with ``older_than``, permanent plans created before it.
+
+        Safe to run on several instances at once. Returns ``(drafts, retained)`` deleted.
+        """
+        with self._session.begin() as s:
+            drafts = s.execute(delete(PlanRow).where(PlanRow.expires_at <= now)).rowcount
+            old = 0
+            if older_than is not None:
+                old = s.execute(delete(PlanRow).where(PlanRow.expires_at.is_(None),
+                                                      PlanRow.created_at < older_than)).rowcount
+        return int(drafts or 0), int(old or 0)
+
+
+def _live(now: datetime) -> Any:
+    """The condition of a plan that has not expired."""
+    return or_(PlanRow.expires_at.is_(None), PlanRow.expires_at > now)
 
 
 def dumps(doc: Any) -> str:

@@ -2,9 +2,18 @@
 
 Starts a real uvicorn (``python -m app``) on a free port with a temporary data dir, then
 fires requests from a few concurrent httpx clients and prints p50 / p95 / p99 latency and
-throughput, for one client and for ``--concurrency`` clients. Latency is measured from
-sending the request to having parsed the JSON answer. Also reported: the library's own
-planning time (``stats.planning_ms``), so the API's overhead is the difference.
+throughput: by ``scene_id`` with one client and with ``--concurrency`` clients, and with the
+same scene **inline** (one client; the service finds it again by its content hash, target
+p50 <= 30 ms, p95 <= 50 ms). Latency is measured from sending the request to having parsed
+the JSON answer. Also reported: the library's own planning time (``stats.planning_ms``), so
+the API's overhead is the difference, and
+
+- **in-service against in-process planning**: the same request planned in this process
+  (``PlanRequest.run``, the scene prepared, as the service prepares it) against the
+  planning time the service reports; target: the service at most 1.2 times the library;
+- **the cold first plan** of a fresh service: from its process start to health, and from
+  health to the first plan's answer.
+
 Results go to ``benchmarks/results/api.json``.
 
     python benchmarks/bench_api.py [-n 200] [--concurrency 2] [--scene paper-fig4]
@@ -29,6 +38,7 @@ import httpx
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "benchmarks" / "results" / "api.json"
+sys.path.insert(0, str(ROOT))
 
 
 def free_port() -> int:
@@ -82,6 +92,65 @@ async def run_phase(base: str, body: dict, n: int, concurrency: int) -> dict:
             "overhead_ms_p50": pct(lat, .5) - pct(planning, .5)}
 
 
+def in_process(body: dict, n: int) -> dict:
+    """The same request planned here: the library's planning time and the call's wall time."""
+    import camtrack
+    from app.prepared import prepare
+    from camtrack.bundled import bundled_scene
+    from camtrack.request import PlanRequest
+
+    camtrack.warm_up()
+    req = PlanRequest.from_dict(body, scene_lookup=bundled_scene)
+    prepare(req.scene)
+    planning, wall = [], []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        plan = req.run()
+        wall.append((time.perf_counter() - t0) * 1e3)
+        planning.append(plan.stats.planning_ms)
+    return {"runs": n, "planning_ms": {"p50": pct(planning, .5), "p95": pct(planning, .95)},
+            "wall_ms": {"p50": pct(wall, .5), "p95": pct(wall, .95)}}
+
+
+def cold_start(scene: str) -> dict:
+    """A fresh service: process start to health, then its first plan."""
+    with tempfile.TemporaryDirectory() as tmp:
+        port = free_port()
+        env = {**os.environ, "CAMTRACK_PORT": str(port), "CAMTRACK_DATA_DIR": tmp, "CAMTRACK_LOG_LEVEL": "warning",
+               "CAMTRACK_VIEWER_ENABLED": "false"}
+        env.pop("CAMTRACK_DATABASE_URL", None)
+        t0 = time.perf_counter()
+        proc = subprocess.Popen([sys.executable, "-m", "app"], cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+        base = f"http://127.0.0.1:{port}"
+        try:
+            wait_up(base, proc)
+            t1 = time.perf_counter()
+            r = httpx.post(f"{base}/api/plans", json={"scene_id": scene}, timeout=60)
+            t2 = time.perf_counter()
+            r2 = httpx.post(f"{base}/api/plans", json={"scene_id": scene}, timeout=60)
+            t3 = time.perf_counter()
+        finally:
+            proc.terminate()
+            proc.wait(10)
+    return {"start_to_health_ms": (t1 - t0) * 1e3, "first_plan_ms": (t2 - t1) * 1e3,
+            "first_plan_planning_ms": r.json()["stats"]["planning_ms"], "second_plan_ms": (t3 - t2) * 1e3,
+            "second_plan_planning_ms": r2.json()["stats"]["planning_ms"]}
+
+
+def wait_up(base: str, proc: subprocess.Popen, timeout: float = 60) -> None:
+    end = time.monotonic() + timeout
+    while True:
+        try:
+            if httpx.get(f"{base}/api/health", timeout=1).status_code == 200:
+                return
+        except httpx.TransportError:
+            pass
+        if time.monotonic() > end or proc.poll() is not None:
+            sys.exit("server did not start")
+        time.sleep(0.02)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("-n", type=int, default=200, help="requests per phase")
@@ -93,42 +162,50 @@ def main() -> None:
 
     port = free_port()
     base = f"http://127.0.0.1:{port}"
+    body = {"scene_id": args.scene}
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, "CAMTRACK_PORT": str(port), "CAMTRACK_DATA_DIR": tmp, "CAMTRACK_LOG_LEVEL": "warning",
-               "CAMTRACK_MAX_CONCURRENT_PLANS": str(max(2, args.concurrency))}
+               "CAMTRACK_MAX_CONCURRENT_PLANS": str(max(2, args.concurrency)), "CAMTRACK_VIEWER_ENABLED": "false"}
         env.pop("CAMTRACK_DATABASE_URL", None)
         proc = subprocess.Popen([sys.executable, "-m", "app"], cwd=ROOT, env=env, stdout=subprocess.DEVNULL)
         try:
-            end = time.monotonic() + 30
-            while True:
-                try:
-                    if httpx.get(f"{base}/api/health", timeout=1).status_code == 200:
-                        break
-                except httpx.TransportError:
-                    pass
-                if time.monotonic() > end or proc.poll() is not None:
-                    sys.exit("server did not start")
-                time.sleep(0.1)
-            body = {"scene_id": args.scene}
+            wait_up(base, proc)
+            inline = {"scene": httpx.get(f"{base}/api/scenes/{args.scene}", timeout=30).json()}
             asyncio.run(run_phase(base, body, args.warmup, 1))
+            asyncio.run(run_phase(base, inline, args.warmup, 1))
             phases = [asyncio.run(run_phase(base, body, args.n, 1))]
+            phases[-1]["body"] = "scene_id"
+            phases.append(asyncio.run(run_phase(base, inline, args.n, 1)))
+            phases[-1]["body"] = "inline scene"
             if args.concurrency > 1:
                 phases.append(asyncio.run(run_phase(base, body, args.n, args.concurrency)))
+                phases[-1]["body"] = "scene_id"
         finally:
             proc.terminate()
             proc.wait(10)
-
+    here = in_process(body, max(50, args.n // 2))
+    cold = cold_start(args.scene)
+    served = phases[0]["planning_ms"]["p50"]
+    served_inline = phases[1]["planning_ms"]["p50"]
+    lib = here["planning_ms"]["p50"]
     result = {"benchmark": "POST /api/plans", "scene_id": args.scene, "python": platform.python_version(),
               "machine": platform.machine(), "cpus": os.cpu_count(),
-              "targets_ms": {"p50": 50, "p95": 100}, "phases": phases}
+              "targets_ms": {"p50": 50, "p95": 100, "inline_p50": 30, "inline_p95": 50},
+              "target_service_over_library": 1.2, "phases": phases, "in_process": here,
+              "service_over_library": {"scene_id": served / lib, "inline": served_inline / lib},
+              "cold_start": cold}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     for p in phases:
         la, pl = p["latency_ms"], p["planning_ms"]
-        print(f"concurrency {p['concurrency']}: {p['ok']}/{p['requests']} ok, {p['throughput_rps']} req/s | "
-              f"latency p50 {la['p50']:.1f} ms  p95 {la['p95']:.1f} ms  p99 {la['p99']:.1f} ms | "
-              f"library planning p50 {pl['p50']:.1f} ms -> API overhead p50 {p['overhead_ms_p50']:.1f} ms | "
+        print(f"{p['body']:12s} concurrency {p['concurrency']}: {p['ok']}/{p['requests']} ok, {p['throughput_rps']} "
+              f"req/s | latency p50 {la['p50']:.1f} ms  p95 {la['p95']:.1f} ms  p99 {la['p99']:.1f} ms | "
+              f"planning p50 {pl['p50']:.1f} ms -> API overhead p50 {p['overhead_ms_p50']:.1f} ms | "
               f"codes {p['status_codes']}")
+    print(f"in process: planning p50 {lib:.2f} ms (call {here['wall_ms']['p50']:.2f} ms); in the service "
+          f"{served:.2f} ms by scene_id ({served / lib:.2f}x), {served_inline:.2f} ms inline ({served_inline / lib:.2f}x)")
+    print(f"cold start: {cold['start_to_health_ms']:.0f} ms to health, first plan {cold['first_plan_ms']:.1f} ms "
+          f"(planning {cold['first_plan_planning_ms']:.1f} ms), second {cold['second_plan_ms']:.1f} ms")
     print(f"wrote {args.out}")
 
 

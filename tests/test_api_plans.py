@@ -1,10 +1,11 @@
-"""``/api/plans``: plan, get, list, delete, replan, export; errors, limits, deadline, pool."""
+"""``/api/plans``: plan, get, list, delete, replan; errors, limits, deadline, the queue.
+
+(Downloads, ``/api/plans/{id}/export``, are app/routes/exports.py's, tested with it.)
+"""
 
 from __future__ import annotations
 
 import asyncio
-import csv
-import io
 import threading
 import time
 
@@ -12,7 +13,7 @@ import orjson
 import pytest
 
 from camtrack.bundled import bundled_scene
-from camtrack.plan import CSV_COLUMNS, Plan
+from camtrack.plan import Plan
 from camtrack.validate import validate_plan
 
 FIG4 = {"scene_id": "paper-fig4"}
@@ -194,21 +195,6 @@ def test_replan_after_the_scene_is_deleted_is_409(client):
     assert client.post(f"/api/plans/{plan['id']}/replan", json={"from_t": 5.0}).status_code == 409
 
 
-def test_export_json_and_csv(client, fig4):
-    r = client.get(f"/api/plans/{fig4['id']}/export", params={"format": "json"})
-    assert r.status_code == 200 and "attachment" in r.headers["content-disposition"]
-    doc = r.json()
-    assert doc["schema"] == "camtrack.plan/1" and doc["samples"] == fig4["samples"] and "id" not in doc
-    r = client.get(f"/api/plans/{fig4['id']}/export", params={"format": "csv"})
-    assert r.status_code == 200 and r.headers["content-type"].startswith("text/csv")
-    rows = list(csv.reader(io.StringIO(r.text)))
-    assert tuple(rows[0]) == CSV_COLUMNS and len(rows) == 1 + 515
-    s = fig4["samples"][7]
-    assert [float(v) for v in rows[8]] == [s["t"], s["target"]["x"], s["target"]["y"], s["target"]["theta"],
-                                           *(s["camera"][k] for k in ("x", "y", "heading", "phi", "l", "view_angle"))]
-    assert client.get(f"/api/plans/{fig4['id']}/export", params={"format": "xml"}).status_code == 422
-
-
 def _wait_idle(pool, timeout=5.0):
     end = time.monotonic() + timeout
     while pool.busy and time.monotonic() < end:
@@ -227,28 +213,74 @@ def test_deadline_overrun_is_a_timeout_error(make_client):
     assert c.get("/api/plans").json()["total"] == 0  # a timed-out plan is not stored
 
 
-def test_full_pool_answers_503_with_retry_after(make_client):
-    c = make_client(max_concurrent_plans=1)
-    pool = c.app.state.pool
+def _blocking(pool):
+    """Hold the pool's only worker until the returned event is set."""
     started, release = threading.Event(), threading.Event()
 
-    def block(deadline):
+    def block(stop):
         started.set()
         release.wait(5)
 
     t = threading.Thread(target=lambda: asyncio.run(pool.run(block)))
     t.start()
+    assert started.wait(5)
+    return t, release
+
+
+def test_full_queue_answers_503_with_retry_after_at_once(make_client):
+    c = make_client(max_concurrent_plans=1, max_queue=0)
+    pool = c.app.state.pool
+    t, release = _blocking(pool)
     try:
-        assert started.wait(5)
         t0 = time.perf_counter()
         r = c.post("/api/plans", json=FIG4)
         assert r.status_code == 503 and r.headers["retry-after"] == "1"
         assert r.json()["detail"]["error"] == "busy" and time.perf_counter() - t0 < 0.5
+        assert "wait already" in r.json()["detail"]["message"]
     finally:
         release.set()
         t.join()
     assert _wait_idle(pool)
     assert c.post("/api/plans", json=FIG4).status_code == 201
+    assert 'camtrack_rejections_total{reason="queue_full"} 1.0' in c.get("/metrics").text
+
+
+def test_a_plan_waits_for_a_worker_then_is_served(make_client):
+    c = make_client(max_concurrent_plans=1, max_queue=4, queue_wait_s=10)
+    pool = c.app.state.pool
+    t, release = _blocking(pool)
+    result = {}
+    waiter = threading.Thread(target=lambda: result.setdefault("r", c.post("/api/plans", json=FIG4)))
+    try:
+        waiter.start()
+        end = time.monotonic() + 5
+        while pool.queued == 0 and time.monotonic() < end:
+            time.sleep(0.005)
+        assert pool.queued == 1 and c.get("/api/health").json()["planning_queued"] == 1
+        assert "camtrack_queue_depth 1.0" in c.get("/metrics").text
+    finally:
+        release.set()
+        t.join()
+        waiter.join(30)
+    assert result["r"].status_code == 201, result["r"].text
+    assert pool.queued == 0 and _wait_idle(pool)
+
+
+def test_a_wait_past_queue_wait_s_answers_503(make_client):
+    c = make_client(max_concurrent_plans=1, max_queue=4, queue_wait_s=0.3)
+    pool = c.app.state.pool
+    t, release = _blocking(pool)
+    try:
+        t0 = time.perf_counter()
+        r = c.post("/api/plans", json=FIG4)
+        took = time.perf_counter() - t0
+        assert r.status_code == 503 and "retry-after" in r.headers, r.text
+        assert "within 0.3 s" in r.json()["detail"]["message"] and 0.25 < took < 3.0
+        assert pool.queued == 0  # it left the queue
+    finally:
+        release.set()
+        t.join()
+    assert _wait_idle(pool)
 
 
 def test_server_answers_while_planning(make_client):

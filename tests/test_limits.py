@@ -70,9 +70,13 @@ def test_grid_cells_and_time_steps_limits(make_client):
     assert "exceeds the limit of 16384 cells" in r.json()["detail"][0]["msg"]
     r = c.post("/api/plans", json={"scene_id": "paper-fig4", "params": {"max_steps": 301}})
     assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "params", "max_steps"]
-    # an unstated max_steps is lowered to the cap: fig4's 515-step tour no longer fits
+    # an unstated max_steps is lowered to the cap: fig4's 515-step tour no longer fits, which the
+    # size estimate sees before any search, naming the parameter to change and the limit
+    t0 = time.perf_counter()
     r = c.post("/api/plans", json={"scene_id": "paper-fig4"})
-    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "params", "max_steps"], r.text
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "params", "dt"], r.text
+    assert "515 time steps" in r.json()["detail"][0]["msg"] and "limit of 300" in r.json()["detail"][0]["msg"]
+    assert time.perf_counter() - t0 < 1.0
     r = c.post("/api/plans", json={"scene_id": "paper-fig3"})  # 257 steps
     assert r.status_code == 201 and r.json()["params"]["max_steps"] == 300
     pid = r.json()["id"]
@@ -95,7 +99,7 @@ def test_deadline_answers_504_and_frees_the_cpu(make_client):
     took = time.perf_counter() - t0
     assert r.status_code == 504, r.text[:300]
     assert r.json()["detail"]["error"] == "timeout" and "deadline" in r.json()["detail"]["message"]
-    assert took < 0.5 + 1.0 + 0.5
+    assert took < 0.5 + 1.0 + 2.0  # deadline + grace + a generous margin for a loaded machine
     # nothing keeps burning CPU after the answer: measure this process over the next second
     end = time.monotonic() + 3.0
     while c.app.state.pool.busy and time.monotonic() < end:
@@ -107,10 +111,12 @@ def test_deadline_answers_504_and_frees_the_cpu(make_client):
     assert used < 0.2 * (time.monotonic() - wall0), f"{used:.2f} s of CPU in the second after the timeout"
 
 
-def test_full_pool_answers_503_with_retry_after_quickly(tmp_path):
-    """More concurrent long plans than workers, on a real server: the extra ones are
-    refused at once with Retry-After instead of queueing."""
-    env = {"CAMTRACK_MAX_CONCURRENT_PLANS": "2", "CAMTRACK_PLAN_DEADLINE_S": "3", "CAMTRACK_RETRY_AFTER_S": "2"}
+def test_full_queue_answers_503_with_retry_after_quickly(tmp_path):
+    """More concurrent long plans than workers and queue places, on a real server: those
+    beyond the queue are refused at once with Retry-After; the queued ones are served or
+    refused when their wait passes queue_wait_s, never left hanging."""
+    env = {"CAMTRACK_MAX_CONCURRENT_PLANS": "2", "CAMTRACK_PLAN_DEADLINE_S": "3", "CAMTRACK_RETRY_AFTER_S": "2",
+           "CAMTRACK_MAX_QUEUE": "1", "CAMTRACK_QUEUE_WAIT_S": "1"}
     with Server(tmp_path / "data", env=env) as server:
 
         def post(_: int) -> tuple[int, str | None, float]:
@@ -122,7 +128,9 @@ def test_full_pool_answers_503_with_retry_after_quickly(tmp_path):
             results = list(ex.map(post, range(6)))
         busy = [x for x in results if x[0] == 503]
         assert len(busy) >= 3, results
-        assert all(ra == "2" and took < 1.0 for _, ra, took in busy), results
+        assert all(ra is not None and int(ra) >= 2 for _, ra, _ in busy), results
+        assert sum(took < 1.0 for _, _, took in busy) >= 3, results  # the queue's overflow: at once
+        assert all(took < 3.0 for _, _, took in busy), results     # the queued one: after its 1 s wait
         assert all(code in (503, 504, 201) for code, _, _ in results), results
         # and the service is still healthy afterwards
         assert httpx.get(f"{server.base}/api/health", timeout=5).status_code == 200

@@ -29,6 +29,7 @@ from __future__ import annotations
 import asyncio
 import math
 import re
+import sqlite3
 import threading
 import time
 from dataclasses import dataclass, field
@@ -265,11 +266,24 @@ def server(tmp_path_factory: pytest.TempPathFactory):
     srv.stop()
 
 
+def stored_rows(server: LiveServer) -> tuple[int, int]:
+    """(kept plans, drafts) in the server's database, expired drafts not yet purged included."""
+    con = sqlite3.connect(server.log_path.parent / "camtrack.db")
+    try:
+        kept, drafts = con.execute("SELECT COALESCE(SUM(expires_at IS NULL), 0), "
+                                   "COALESCE(SUM(expires_at IS NOT NULL), 0) FROM plans").fetchone()
+    finally:
+        con.close()
+    return int(kept), int(drafts)
+
+
 def test_replan_storm_one_page_ten_viewers(browser, server: LiveServer) -> None:
     page, errors = open_paper_fig4(browser, server)
     with ViserCrowd(server.viewer_port, 10) as crowd:
         wait_for(lambda: all(w.plan_id for w in crowd.watchers), 60, what="the viser clients to get the plan")
+        rows_before = stored_rows(server)
         r = run_storm(page, server, crowd, storm_schedule("bursts"))
+        rows_after = stored_rows(server)
 
     h = r["health"]
     print(f"\nreplan storm: 100 slider inputs in {r['storm_ms']:.0f} ms -> {r['requests']['plans']} plan requests, "
@@ -298,5 +312,11 @@ def test_replan_storm_one_page_ten_viewers(browser, server: LiveServer) -> None:
     assert r["requests"]["show"] <= r["requests"]["plans"]
     assert max(r["viser_plans_seen"]) <= r["requests"]["plans"]
     assert r["page_converge_ms"] < 10_000 and max(r["viser_converge_ms"]) < 10_000
+    # the database stays bounded: the storm's plans are drafts (they expire after draft_ttl_s and
+    # are purged); at most the settled plan is kept
+    kept = rows_after[0] - rows_before[0]
+    drafts = rows_after[1] - rows_before[1]
+    assert kept <= 1, (rows_before, rows_after)
+    assert 1 <= drafts <= r["requests"]["plans"], (rows_before, rows_after, r["requests"])
     assert not errors, errors
     page.close()

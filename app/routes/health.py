@@ -27,4 +27,5 @@ def health(store: Store = Depends(get_store), catalog: SceneCatalog = Depends(ge
     with store.engine.connect() as conn:
         conn.execute(text("SELECT 1"))
     return Health(status="ok", version=VERSION, database="ok", bundled_scenes=len(catalog.bundled),
-                  planning_workers=pool.max_workers, planning_busy=pool.busy)
+                  planning_workers=pool.max_workers, planning_busy=pool.busy, planning_queued=pool.queued,
+                  queue_limit=pool.max_queue)

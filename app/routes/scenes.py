@@ -16,6 +16,7 @@ from app.catalog import SCENE_ID_PATTERN, SceneCatalog, bundled_summary, row_sum
 from app.deps import get_catalog, require_api_key
 from app.errors import ServiceFieldError
 from app.limits import scene_limits
+from app.text import check_name, check_scene_text
 from app.schemas import GeoJSONDocument, Message, SceneDocument, SceneList, ScenePublic, SceneUpload
 from camtrack.scene import Scene, SceneError, SceneLimits, geojson_to_scene, houseexpo_to_scene, parse_scene_bytes
 
@@ -108,6 +109,11 @@ async def _read_upload(request: Request) -> tuple[str, bytes, dict[str, bytes], 
                                         "(companion files such as a ROS map image under any other name)")
     key, filename, data = main[0]
     extra = {fn: d for k, fn, d in files if (k, fn) != (key, filename)}
+    max_chars = request.app.state.settings.max_name_chars
+    for _k, fn, _d in files:
+        check_name(fn, "file", max_chars)
+    if name is not None:
+        check_name(name, "name", max_chars)
     return filename, data, extra, name
 
 
@@ -132,7 +138,9 @@ def get_scene(scene_id: SceneId, catalog: SceneCatalog = Depends(get_catalog)) -
              responses={413: {"model": Message}, 415: {"model": Message}})
 async def create_scene(request: Request, response: Response, catalog: SceneCatalog = Depends(get_catalog)) -> dict:
     ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
-    limits = scene_limits(request.app.state.settings)
+    settings = request.app.state.settings
+    limits = scene_limits(settings)
+    where = ""
     if ctype == "multipart/form-data":
         filename, data, extra, name = await _read_upload(request)
 
@@ -142,6 +150,7 @@ async def create_scene(request: Request, response: Response, catalog: SceneCatal
             except SceneError as e:
                 raise ServiceFieldError("file", f"{e.where}: {e.message}" if e.where else e.message) from None
             return sc, _file_format(filename, data)
+        where = "file"
     elif ctype in _JSON_TYPES or ctype.endswith("+json"):
         body = await request.body()
         try:
@@ -159,6 +168,7 @@ async def create_scene(request: Request, response: Response, catalog: SceneCatal
         scene, fmt = parse()
         if name:
             scene = replace(scene, name=name)
+        check_scene_text(scene, settings.max_name_chars, where)
         return row_summary(catalog.add(scene, fmt))
 
     out = await run_in_threadpool(parse_and_store)
