@@ -72,7 +72,7 @@ def main(n_changes: int = 10) -> dict:
         "planning_ms_median": round(statistics.median(r["planning_ms"] for r in rows), 1),
         "page_ms": [round(r["page_ms"], 1) for r in rows],
         "viewer_ms": [round(r["viewer_ms"], 1) for r in rows],
-        "debounce_ms": 60,
+        "debounce_ms": 30,
         "browser": "headless Debian chromium, SwiftShader WebGL",
         "machine": f"{platform.machine()}, {platform.python_version()}",
     }

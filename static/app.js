@@ -1,453 +1,403 @@
 // camtrack page: pick a scene, place waypoints, tune, plan on every change, watch in 3D.
+// Each tab is its own session (api.js); what is drawn, exported and shown in the viewer is the
+// plan of the current inputs, or nothing with the reason.
+import { $, fmt, h, num } from "./dom.js";
+import { api, apiKey, errorText, fieldErrors, Offline, SESSION, setApiKey } from "./api.js";
+import { History } from "./history.js";
 import { MapView } from "./map.js";
+import { ParamPanel } from "./params.js";
+import { Pip } from "./pip.js";
+import { PlanQueue } from "./planner.js";
+import { Playback, poseAt } from "./playback.js";
+import { TourPanel } from "./tours.js";
+import { ViewerEmbed } from "./viewer.js";
 
-const $ = (id) => document.getElementById(id);
-const CLIENT_ID = (crypto.randomUUID?.() || String(Math.random()).slice(2)).slice(0, 36);
-const DEBOUNCE_MS = 30;
-const PARAM_DEFAULTS = { l_min: 12, l0: 20, l_max: 60, phi_range_deg: 220, fov_half_angle_deg: 15, v_max: 6.3, must_see_width: 2.0 };
-const WEIGHTS = [
-  ["time", "Time", 0, 2000, 10, 1000, "Weight of time-to-go: higher dives faster to the tour's end"],
-  ["direction", "Direction", 0, 1000, 5, 0, "Stay right behind the guide"],
-  ["distance", "Distance", 0, 1000, 5, 100, "Stay near the preferred distance l0"],
-  ["movement", "Movement", 0, 1000, 5, 0, "Move the camera as little as possible"],
-];
-
+const STATE_KEY = "camtrack.state";
 const S = {
-  scenes: [], sceneId: null, scene: null,
-  plan: null, planId: null, planSeq: 0, inflight: null, timer: null, pending: false,
-  ownIds: new Set(),
-  playback: { t: 0, playing: false, speed: 4, at: performance.now() },
-  scrubbing: false, lastScrubPost: 0,
-  viewerPort: null,
-  // measurements (read by tests and the benchmark)
-  marks: { changeAt: 0, drawn: [], viewerShown: {}, errors: [] },
+  session: SESSION, scenes: [], sceneId: null, scene: null, plan: null, planId: null, planKey: null,
+  pending: false, follow: null, marks: { changeAt: 0, drawn: [], viewerShown: {}, errors: [] },
 };
 window.__camtrack = S;
 
-// ---------------------------------------------------------------- status line
-function status(text, kind = "") {
-  const s = $("status");
-  s.textContent = text;
-  s.title = text;
-  s.className = "status " + kind;
+const history = new History();
+const map = new MapView($("map"), {
+  onChange: (wps, info) => waypointsChanged(info),
+  onCursor: (p) => { $("coords").textContent = p ? `x ${p[0].toFixed(2)}  y ${p[1].toFixed(2)} ${S.scene?.units || ""}` : ""; },
+  onView: () => scaleBar(),
+});
+window.__camtrack_map = map;
+const params = new ParamPanel($("params"), $("weights"), (key, { final }) => inputsChanged({ coalesce: `p-${key}`, final, key }));
+const pip = new Pip($("pip"));
+const viewer = new ViewerEmbed($("viewer"), $("viewer-note"));
+const playback = new Playback((t) => drawPose(t));
+S.playback = playback;
+const tours = new TourPanel({
+  current: () => request(), say: (t, k) => status(t, k), open: (tour) => openTour(tour),
+  saved: () => { if (S.plan && S.planKey === inputKey()) planNow({ draft: false }); },
+});
+const queue = new PlanQueue({
+  onStart: () => spin(true),
+  onResult: (r, job) => planAnswered(r, job),
+  onOffline: (e, job) => { if (job.meta.key === inputKey()) clearPlan(`Offline: the server cannot be reached (${e.message}). Your edits are kept; they are planned when it answers.`, "bad", { offline: true }); },
+  onSettled: () => { S.pending = false; spin(false); },
+});
+
+// ---------------------------------------------------------------- status and problems
+function status(text, kind = "") { const s = $("status"); s.textContent = text; s.className = "status " + kind; }
+function spin(on) { $("spinner").hidden = !on; $("cancel").hidden = !on; }
+function problems(items) {
+  const ul = $("problems");
+  ul.replaceChildren(...items.map((t) => h("li", {}, t)));
+  ul.hidden = !items.length;
 }
 
-function fmt(v, d = 1) { return Number(v).toFixed(d); }
-
 function planSummary(plan, roundTripMs) {
-  const st = plan.stats || {};
-  const units = S.scene?.units || "m";
-  const n = plan.samples.length;
+  const st = plan.stats || {}, units = S.scene?.units || "units", n = plan.samples.length;
   const head = `${plan.status === "ok" ? "✓ ok" : "✗ " + plan.status} · planned in ${fmt(st.planning_ms ?? 0, 0)} ms` +
     ` · cost ${fmt(st.cost ?? 0)} · camera path ${fmt(st.camera_path_length ?? 0)} ${units} · ${n} samples`;
   const rt = roundTripMs != null ? ` · ${fmt(roundTripMs, 0)} ms round trip` : "";
   if (plan.status !== "ok" && plan.failure) return { text: `${head} — ${plan.failure.message}`, kind: "bad" };
-  return { text: head + rt, kind: "" };
+  const rf = plan.replanned_from;
+  const note = rf ? ` · replanned from t = ${fmt(rf.from_t)} s of plan ${rf.plan_id}` : "";
+  return { text: head + rt + note, kind: "" };
 }
 
-// ---------------------------------------------------------------- controls
-function sliderRow(container, key, label, min, max, step, value, hint, onInput) {
-  const id = `s-${key}`;
-  const lab = document.createElement("label");
-  lab.htmlFor = id; lab.textContent = label; lab.title = hint;
-  const inp = document.createElement("input");
-  Object.assign(inp, { type: "range", id, min, max, step, value });
-  inp.dataset.key = key; inp.title = hint;
-  const out = document.createElement("output");
-  out.htmlFor = id; out.id = `${id}-out`;
-  out.textContent = Number(value).toString();
-  inp.addEventListener("input", () => { out.textContent = Number(inp.value).toString(); onInput(key, inp); });
-  container.append(lab, inp, out);
-  return inp;
+// ---------------------------------------------------------------- the inputs
+function planner() { return document.querySelector("input[name=planner]:checked").value; }
+function request() {
+  const { params: p, weights } = params.request();
+  return { scene_id: S.sceneId, waypoints: map.waypoints.map((q) => [q[0], q[1]]), weights, params: p, planner: planner() };
+}
+function inputKey() { return JSON.stringify(request()); }
+function snapshot() { return { waypoints: map.waypoints, values: params.snapshot(), planner: planner() }; }
+
+function restore(snap) {
+  map.setWaypoints(snap.waypoints || [], -1);
+  params.apply(snap.values || {});
+  const radio = document.querySelector(`input[name=planner][value="${snap.planner || "bfp"}"]`);
+  if (radio) radio.checked = true;
+  params.setPlanner(planner());
+  loadForbidden();
+  inputsChanged({ record: false });
 }
 
-function buildWeightSliders() {
-  const c = $("weights");
-  c.replaceChildren();
-  for (const [k, label, min, max, step, v, hint] of WEIGHTS) sliderRow(c, k, label, min, max, step, v, hint, () => changed());
+function remember() {
+  try { sessionStorage.setItem(STATE_KEY, JSON.stringify({ sceneId: S.sceneId, ...snapshot() })); } catch { /* private mode */ }
 }
 
-function setSlider(key, value) {
-  const inp = $(`s-${key}`);
-  if (!inp) return;
-  inp.value = value;
-  $(`s-${key}-out`).textContent = Number(inp.value).toString();
-}
+function updateUndo() { $("undo").disabled = !history.canUndo || !!S.follow; $("redo").disabled = !history.canRedo || !!S.follow; }
+history.onChange = updateUndo;
 
-function paramSpec(defaults) {
-  const lTop = Math.max(10, Math.ceil(defaults.l_max * 1.6));
-  const lStep = lTop > 40 ? 1 : 0.5;
-  const vTop = Math.max(1, Math.ceil(defaults.v_max * 3));
-  const wTop = Math.max(1, Math.ceil(defaults.must_see_width * 4));
-  return [
-    ["l_min", "l min", 0, lTop, lStep, "Closest the camera may come"],
-    ["l0", "l0", 0, lTop, lStep, "Preferred view distance"],
-    ["l_max", "l max", lStep, lTop, lStep, "Farthest the camera may go"],
-    ["phi_range_deg", "φ range°", 0, 360, 5, "Allowed tracking directions around 'right behind' (degrees, full range)"],
-    ["fov_half_angle_deg", "view cone ±°", 1, 60, 1, "Half-angle of the camera's view cone (degrees)"],
-    ["v_max", "v max", 0.1, vTop, 0.1, "Camera's maximal speed"],
-    ["must_see_width", "must-see w", 0.1, wTop, 0.1, "Width around the guide that must stay visible"],
-  ];
-}
-
-function buildParamSliders(defaults) {
-  const c = $("params");
-  c.replaceChildren();
-  for (const [k, label, min, max, step, hint] of paramSpec(defaults)) {
-    sliderRow(c, k, label, min, max, step, defaults[k], hint, (key, inp) => {
-      keepDistancesOrdered(key, Number(inp.value));
-      changed();
-    });
-  }
-}
-
-function keepDistancesOrdered(key, v) {
-  const get = (k) => Number($(`s-${k}`).value);
-  if (key === "l_min") { if (get("l0") < v) setSlider("l0", v); if (get("l_max") <= v) setSlider("l_max", v + Number($("s-l_max").step)); }
-  if (key === "l0") { if (get("l_min") > v) setSlider("l_min", v); if (get("l_max") < v) setSlider("l_max", v); }
-  if (key === "l_max") { if (get("l0") > v) setSlider("l0", v); if (get("l_min") >= v) setSlider("l_min", Math.max(0, v - Number($("s-l_max").step))); }
-}
-
-function readWeights() { return Object.fromEntries(WEIGHTS.map(([k]) => [k, Number($(`s-${k}`).value)])); }
-function readParams() { return Object.fromEntries(Object.keys(PARAM_DEFAULTS).map((k) => [k, Number($(`s-${k}`).value)])); }
-function readPlanner() { return document.querySelector("input[name=planner]:checked").value; }
-
-function sceneDefaults(scene) {
-  return { ...PARAM_DEFAULTS, ...Object.fromEntries(Object.entries(scene.tour?.params || {}).filter(([k]) => k in PARAM_DEFAULTS)) };
-}
-
-// ---------------------------------------------------------------- the map
-const map = new MapView($("map"), {
-  onChange: () => changed(),
-});
-window.__camtrack_map = map;
-
-// ---------------------------------------------------------------- API helpers
-async function api(path, opts = {}) {
-  const r = await fetch(path, opts);
-  let body = null;
-  const ct = r.headers.get("content-type") || "";
-  if (ct.includes("json")) body = await r.json();
-  else body = await r.text();
-  return { ok: r.ok, status: r.status, body, headers: r.headers };
-}
-
-function errorText(body) {
-  if (!body) return "request failed";
-  const d = body.detail ?? body;
-  if (Array.isArray(d)) return d.map((x) => `${(x.loc || []).filter((p) => p !== "body").join(".") || "request"}: ${x.msg}`).join("; ");
-  if (typeof d === "object") return d.message || d.error || JSON.stringify(d);
-  return String(d);
-}
-
-// ---------------------------------------------------------------- scenes
-async function loadScenes(selectId) {
-  const r = await api("/api/scenes");
-  S.scenes = r.body.items;
-  const sel = $("scene");
-  sel.replaceChildren();
-  const groups = { bundled: document.createElement("optgroup"), uploaded: document.createElement("optgroup") };
-  groups.bundled.label = "Bundled"; groups.uploaded.label = "Uploaded";
-  for (const s of S.scenes) {
-    const o = document.createElement("option");
-    o.value = s.id; o.textContent = `${s.name} (${s.id})`;
-    (s.bundled ? groups.bundled : groups.uploaded).appendChild(o);
-  }
-  sel.appendChild(groups.bundled);
-  if (groups.uploaded.children.length) sel.appendChild(groups.uploaded);
-  if (selectId) sel.value = selectId;
-}
-
-async function selectScene(id, { plan = true, waypoints = null } = {}) {
-  const r = await api(`/api/scenes/${encodeURIComponent(id)}`);
-  if (!r.ok) { status(`Cannot load scene ${id}: ${errorText(r.body)}`, "bad"); return false; }
-  S.sceneId = id;
-  S.scene = r.body;
-  $("scene").value = id;
-  S.plan = null; S.planId = null;
-  map.setScene(S.scene);
-  buildParamSliders(sceneDefaults(S.scene));
-  map.setWaypoints(waypoints || S.scene.tour?.waypoints || []);
-  updateExport();
-  if (plan) changed(true);
-  return true;
-}
-
-// ---------------------------------------------------------------- planning (debounced; newest wins)
-function changed(immediate = false) {
+// ---------------------------------------------------------------- planning
+let timer = null;
+function inputsChanged({ coalesce = null, record = true, key = null } = {}) {
+  if (S.follow) return;
+  if (record) history.push(snapshot(), { coalesce });
+  remember();
+  if (key === "guide_radius") loadForbidden();
+  if (key === "queue") params.setPlanner(planner());
   S.marks.changeAt = performance.now();
+  map.setErrors(new Map());
+  problems([]);
+  if (map.waypoints.length < 2) {
+    queue.cancel();
+    clearPlan(map.waypoints.length ? "A tour needs at least 2 waypoints: click the map to add another." :
+      "No waypoints: click the map to add them (a tour needs at least 2).", "warn");
+    return;
+  }
   S.pending = true;
-  clearTimeout(S.timer);
-  S.timer = setTimeout(runPlan, immediate ? 0 : DEBOUNCE_MS);
+  markStale("Planning…");
+  clearTimeout(timer);
+  timer = setTimeout(() => planNow(), planner() === "optimal" ? 120 : 30);
 }
 
-async function runPlan() {
-  S.timer = null;
-  if (!S.scene) return;
-  const wps = map.waypoints;
-  if (wps.length < 2) {
-    S.pending = false;
-    status("Click the map to add waypoints: a tour needs at least 2.", "warn");
-    return;
-  }
-  if (S.inflight) S.inflight.abort();
-  const ctl = new AbortController();
-  S.inflight = ctl;
-  const seq = ++S.planSeq;
-  const changeAt = S.marks.changeAt;
-  const body = { scene_id: S.sceneId, waypoints: wps, weights: readWeights(), params: readParams(), planner: readPlanner() };
-  status("Planning…", "busy");
-  const t0 = performance.now();
-  let r;
-  try {
-    r = await api("/api/plans", {
-      method: "POST", signal: ctl.signal,
-      headers: { "content-type": "application/json", "x-camtrack-client": CLIENT_ID },
-      body: JSON.stringify(body),
-    });
-  } catch (e) {
-    if (e.name === "AbortError") return; // superseded by a newer request
-    if (seq === S.planSeq) { S.pending = false; status(`Network error: ${e.message}`, "bad"); }
-    return;
-  }
-  if (seq !== S.planSeq) return;
-  S.inflight = null;
-  if (r.status === 503) { // every worker busy: try again shortly, unless something newer comes
-    setTimeout(() => { if (seq === S.planSeq && !S.timer) runPlan(); }, 250);
-    return;
-  }
-  S.pending = false;
-  if (!r.ok) {
-    status(`Cannot plan: ${errorText(r.body)}`, "bad");
-    return;
-  }
+function planNow({ draft = true } = {}) {
+  timer = null;
+  if (!S.scene || S.follow || map.waypoints.length < 2) return;
+  S.pending = true;
+  queue.request(request(), { draft, meta: { key: inputKey(), changeAt: S.marks.changeAt, t0: performance.now() } });
+}
+
+function markStale(text) {
+  if (S.plan) { map.setStale(true); setExports(null); }
+  status(text, "busy");
+}
+
+function planAnswered(r, job) {
+  if (job.meta.key !== inputKey()) return; // an answer for inputs that are gone
+  if (r.status === 401) { askKey(); clearPlan("The service needs an API key: enter it above.", "bad"); return; }
+  if (!r.ok) { planRefused(r); return; }
   const plan = r.body;
-  S.ownIds.add(plan.id);
-  showPlan(plan, { roundTripMs: performance.now() - t0, changeAt });
-  api("/api/viewer/show", { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify({ plan_id: plan.id }) })
-    .catch(() => {});
+  showPlan(plan, { roundTripMs: performance.now() - job.meta.t0, changeAt: job.meta.changeAt, key: job.meta.key });
+  viewer.show(plan.id);
 }
 
-function showPlan(plan, { roundTripMs = null, changeAt = null } = {}) {
-  S.plan = plan;
-  S.planId = plan.id;
+function planRefused(r) {
+  const errs = fieldErrors(r.body);
+  const marks = new Map(), lines = [];
+  for (const e of errs) {
+    if (e.loc[0] === "waypoints" && Number.isInteger(e.loc[1])) {
+      const i = e.loc[1], msg = e.msg.replace(/^waypoint \d+ /, "");
+      marks.set(i, msg);
+      lines.push(`Waypoint ${i + 1}: ${msg}`);
+    } else lines.push(`${e.loc.join(".") || "request"}: ${e.msg}`);
+  }
+  map.setErrors(marks);
+  problems(lines.length ? lines : [errorText(r.body)]);
+  clearPlan(`Cannot plan (${r.status}): ${lines[0] || errorText(r.body)}`, "bad");
+}
+
+/** Nothing is drawn, exported or shown: the reason says why. */
+function clearPlan(reason, kind = "warn", { offline = false } = {}) {
+  S.plan = null; S.planId = null; S.planKey = null; S.offline = offline;
+  map.setPlan(null);
+  setExports(null);
+  pip.draw(null, 0.5, 0.3, true);
+  status(reason, kind);
+  viewer.clear();
+}
+
+function showPlan(plan, { roundTripMs = null, changeAt = null, key = null } = {}) {
+  S.plan = plan; S.planId = plan.id; S.planKey = key; S.offline = false;
   map.setPlan(plan);
   const n = plan.samples.length;
-  const tEnd = n ? plan.samples[n - 1].t : 0;
-  const time = $("time");
-  time.min = n ? plan.samples[0].t : 0;
-  time.max = Math.max(tEnd, 0.1);
-  time.step = Math.min(0.1, plan.params?.dt || 0.1);
-  S.playback.t = Math.min(currentTime(), tEnd);
-  S.playback.at = performance.now();
+  playback.span(n ? plan.samples[0].t : 0, n ? plan.samples[n - 1].t : 0, plan.params?.dt);
   const { text, kind } = planSummary(plan, roundTripMs);
-  status(text, kind);
-  updateExport();
-  drawPose();
-  const drawnAt = performance.now();
-  S.marks.drawn.push({ id: plan.id, at: drawnAt, latency: changeAt ? drawnAt - changeAt : null });
+  status(S.follow ? `Watching (read only) · ${text}` : text, kind);
+  setExports(plan.id);
+  playback.render();
+  const at = performance.now();
+  S.marks.drawn.push({ id: plan.id, at, latency: changeAt ? at - changeAt : null });
   if (S.marks.drawn.length > 200) S.marks.drawn.shift();
 }
 
-function updateExport() {
-  const a = $("export");
-  if (S.planId) {
-    a.href = `/api/plans/${S.planId}/tour.html`;
-    a.classList.remove("disabled");
-    a.removeAttribute("aria-disabled");
-    a.setAttribute("download", `tour-${S.planId}.html`);
-  } else {
-    a.href = "#";
-    a.classList.add("disabled");
-    a.setAttribute("aria-disabled", "true");
+function setExports(id) {
+  const links = { export: "html", "export-mp4": "mp4", "export-gltf": "gltf", "export-csv": "csv", "export-json": "json" };
+  for (const [elId, fmtName] of Object.entries(links)) {
+    const a = $(elId);
+    if (id) { a.href = `/api/plans/${id}/export?format=${fmtName}`; a.classList.remove("disabled"); a.removeAttribute("aria-disabled"); a.setAttribute("download", ""); }
+    else { a.href = "#"; a.classList.add("disabled"); a.setAttribute("aria-disabled", "true"); a.removeAttribute("download"); }
   }
 }
 
-// A plan made elsewhere (the viewer's replan, another page, the API): adopt its settings.
-async function adoptPlan(planId, sceneId) {
+function drawPose(t) {
+  const pose = poseAt(S.plan, t);
+  map.setPose(pose, S.plan?.params?.must_see_width ?? 1);
+  if ($("pip-on").checked && S.plan) pip.draw(pose, Math.min(1.0, Math.max(0.44, ((S.plan.params?.fov_half_angle_deg ?? 30) * Math.PI / 180) * 1.6)), S.plan.params?.guide_radius ?? 0.3);
+}
+
+// ---------------------------------------------------------------- waypoints
+async function waypointsChanged({ final, index, coalesce }) {
+  if (!final) { inputsChanged({ coalesce: `drag-${index}`, record: false }); return; }
+  if (index >= 0 && map.waypoints[index] && map.inForbidden(map.waypoints[index])) await snap(index);
+  inputsChanged({ coalesce: coalesce ?? null });
+}
+
+async function snap(i) {
+  const r = await api(`/api/scenes/${encodeURIComponent(S.sceneId)}/snap`, { method: "POST",
+    json: { points: [map.waypoints[i]], guide_radius: params.values.guide_radius ?? 0 } }).catch(() => null);
+  const p = r?.ok ? r.body.points[0] : null;
+  if (p && map.waypoints[i]) {
+    const wps = map.waypoints.slice();
+    wps[i] = p;
+    map.setWaypoints(wps, i);
+    S.snapped = i;
+  }
+}
+
+let forbiddenTimer = null;
+function loadForbidden() {
+  clearTimeout(forbiddenTimer);
+  forbiddenTimer = setTimeout(async () => {
+    if (!S.sceneId) return;
+    const r = await api(`/api/scenes/${encodeURIComponent(S.sceneId)}/standable?guide_radius=${params.values.guide_radius ?? 0}`).catch(() => null);
+    if (r?.ok) map.setForbidden(r.body.forbidden);
+  }, 120);
+}
+
+function scaleBar() {
+  const sb = map.scale;
+  if (!sb || !S.scene) return;
+  $("scalebar").querySelector("i").style.width = `${sb.px}px`;
+  $("scalebar").querySelector("span").textContent = `${num(sb.units)} ${S.scene.units || "units"} · grid ${num(map.gridStep)}`;
+}
+
+// ---------------------------------------------------------------- scenes and tours
+async function loadScenes(selectId) {
+  const r = await api("/api/scenes");
+  if (!r.ok) throw new Error(errorText(r.body));
+  S.scenes = r.body.items;
+  const groups = { bundled: h("optgroup", { label: "Bundled" }), uploaded: h("optgroup", { label: "Uploaded" }) };
+  for (const s of S.scenes) (s.bundled ? groups.bundled : groups.uploaded).append(h("option", { value: s.id }, `${s.name} (${s.id})`));
+  $("scene").replaceChildren(groups.bundled, ...(groups.uploaded.children.length ? [groups.uploaded] : []));
+  if (selectId) $("scene").value = selectId;
+}
+
+/** Open a scene with inputs (a tour, the tab's saved state) or the scene's own tour. */
+async function selectScene(id, { waypoints = null, values = null, planner: pl = null, plan = true } = {}) {
+  const [sc, df] = await Promise.all([api(`/api/scenes/${encodeURIComponent(id)}`), api(`/api/scenes/${encodeURIComponent(id)}/defaults`)]);
+  if (!sc.ok || !df.ok) { status(`Cannot load scene ${id}: ${errorText(sc.ok ? df.body : sc.body)}`, "bad"); return false; }
+  S.sceneId = id; S.scene = sc.body;
+  $("scene").value = id;
+  $("units-note").textContent = `in ${df.body.units || "scene units"}, s, deg`;
+  queue.cancel();
+  clearPlan("Planning…", "busy");
+  map.setScene(S.scene);
+  pip.setScene(S.scene);
+  params.build(df.body);
+  if (values) params.apply(values);
+  const radio = document.querySelector(`input[name=planner][value="${pl || "bfp"}"]`);
+  if (radio) radio.checked = true;
+  params.setPlanner(planner());
+  map.setWaypoints(waypoints || S.scene.tour?.waypoints || [], -1);
+  history.reset(snapshot());
+  loadForbidden();
+  if (plan) inputsChanged({ record: false });
+  return true;
+}
+
+async function openTour(tour) {
+  if (!S.scenes.some((s) => s.id === tour.scene_id)) await loadScenes();
+  const values = { ...(tour.params || {}), ...(tour.weights || {}) };
+  await selectScene(tour.scene_id, { waypoints: tour.waypoints, values, planner: tour.planner });
+}
+
+// ---------------------------------------------------------------- following and events
+async function setFollow(target) {
+  S.follow = target || null;
+  map.readOnly = !!S.follow;
+  params.setDisabled(!!S.follow);
+  document.body.classList.toggle("following", !!S.follow);
+  updateUndo();
+  const st = await viewer.follow(S.follow);
+  if (!S.follow) {
+    const saved = JSON.parse(sessionStorage.getItem(STATE_KEY) || "null");
+    await selectScene(saved?.sceneId || S.sceneId || S.scenes[0].id, saved ? { waypoints: saved.waypoints, values: saved.values, planner: saved.planner } : {});
+  } else if (st?.watched_plan_id) await watchPlan(st.watched_plan_id);
+  else clearPlan("Watching: nothing shown there yet.", "warn");
+}
+
+/** Draw a plan made elsewhere (followed), on whatever scene it names, inline ones included. */
+let watching = null;
+async function watchPlan(planId) {
+  if (planId === watching || planId === S.planId) return;
+  watching = planId;
+  const [p, sc] = await Promise.all([api(`/api/plans/${planId}`), api(`/api/plans/${planId}/scene`)]);
+  if (watching !== planId || !S.follow) return; // something newer is on its way, or following stopped
+  watching = null;
+  if (!p.ok || !sc.ok) { clearPlan(`Cannot show plan ${planId}: ${errorText(p.ok ? sc.body : p.body)}`, "bad"); return; }
+  if (JSON.stringify(sc.body) !== JSON.stringify(S.scene)) { S.scene = sc.body; map.setScene(S.scene); pip.setScene(S.scene); }
+  S.sceneId = p.body.scene_id;
+  map.setWaypoints(p.body.waypoints || [], -1);
+  showPlan(p.body);
+}
+
+/** A plan the viewer made for this session ("Replan from here"): adopt its inputs. */
+async function adoptReplan(planId) {
   const r = await api(`/api/plans/${planId}`);
   if (!r.ok || S.pending) return;
   const plan = r.body;
-  if (sceneId && sceneId !== S.sceneId) {
-    if (!S.scenes.some((s) => s.id === sceneId)) await loadScenes();
-    if (!(await selectScene(sceneId, { plan: false, waypoints: plan.waypoints }))) return;
-  } else {
-    map.setWaypoints(plan.waypoints);
-  }
-  if (S.pending) return;
-  for (const [k, v] of Object.entries(plan.weights || {})) setSlider(k, v);
-  for (const k of Object.keys(PARAM_DEFAULTS)) if (plan.params?.[k] != null) setSlider(k, plan.params[k]);
-  const radio = document.querySelector(`input[name=planner][value="${plan.planner}"]`);
-  if (radio) radio.checked = true;
-  showPlan(plan);
-}
-
-// ---------------------------------------------------------------- playback (the viewer owns the clock)
-function currentTime() {
-  const p = S.playback;
-  const tEnd = Number($("time").max) || 0;
-  if (!p.playing) return p.t;
-  return Math.min(tEnd, p.t + ((performance.now() - p.at) / 1000) * p.speed);
-}
-
-function poseAt(plan, t) {
-  const s = plan?.samples;
-  if (!s || !s.length) return null;
-  const dt = plan.params?.dt || (s.length > 1 ? s[1].t - s[0].t : 1);
-  const x = Math.max(0, Math.min((t - s[0].t) / dt, s.length - 1));
-  const k = Math.min(Math.floor(x), s.length - 1), k1 = Math.min(k + 1, s.length - 1), u = x - k;
-  const lerp = (a, b) => a + u * (b - a);
-  const alerp = (a, b) => a + u * (((b - a + Math.PI) % (2 * Math.PI) + 2 * Math.PI) % (2 * Math.PI) - Math.PI);
-  const A = s[k], B = s[k1];
-  return {
-    guide: [lerp(A.target.x, B.target.x), lerp(A.target.y, B.target.y), alerp(A.target.theta, B.target.theta)],
-    camera: [lerp(A.camera.x, B.camera.x), lerp(A.camera.y, B.camera.y), alerp(A.camera.heading, B.camera.heading)],
-  };
-}
-
-function drawPose() {
-  const t = currentTime();
-  if (!S.scrubbing) $("time").value = t;
-  $("time-out").textContent = `${fmt(t)} s`;
-  const play = $("play");
-  const label = S.playback.playing ? "Pause" : "Play";
-  if (play.getAttribute("aria-label") !== label) {
-    play.setAttribute("aria-label", label);
-    play.textContent = S.playback.playing ? "❚❚" : "▶";
-  }
-  map.setPose(poseAt(S.plan, t), S.plan?.params?.must_see_width ?? 2);
-}
-
-function frame() {
-  if (S.plan) drawPose();
-  requestAnimationFrame(frame);
-}
-
-function postPlayback(body) {
-  return api("/api/viewer/playback", { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(body) })
-    .catch(() => {});
-}
-
-function togglePlay() {
-  const p = S.playback;
-  const tEnd = Number($("time").max) || 0;
-  p.t = currentTime();
-  p.at = performance.now();
-  p.playing = !p.playing;
-  if (p.playing && p.t >= tEnd - 1e-6) p.t = Number($("time").min) || 0;
-  drawPose();
-  postPlayback({ playing: p.playing, t: p.t });
+  map.setWaypoints(plan.waypoints, -1);
+  params.apply({ ...plan.weights });
+  history.push(snapshot());
+  remember();
+  showPlan(plan, { key: inputKey() });
 }
 
 function applyState(st) {
-  if (!st) return;
-  S.playback = { t: st.t, playing: st.playing, speed: st.speed, at: performance.now() };
-  const sp = $("speed");
-  if (String(st.speed) !== sp.value) {
-    if (![...sp.options].some((o) => o.value === String(st.speed))) {
-      const o = document.createElement("option"); o.value = String(st.speed); o.textContent = `${st.speed}×`; sp.appendChild(o);
-    }
-    sp.value = String(st.speed);
-  }
+  if (!st || (st.session && st.session !== SESSION)) return;
+  playback.apply(st);
   if (st.plan_id) S.marks.viewerShown[st.plan_id] ??= performance.now();
-  if (st.plan_id && st.plan_id !== S.planId && !S.pending && !S.ownIds.has(st.plan_id)) {
-    adoptPlan(st.plan_id, st.scene_id);
-  }
+  if (!st.plan_id || st.plan_id === S.planId) return;
+  if (S.follow && (st.reason === "follow" || st.reason === "hello")) watchPlan(st.plan_id);
+  else if (!S.follow && st.reason === "viewer") adoptReplan(st.plan_id);
 }
 
-// ---------------------------------------------------------------- events from the server
 function connectEvents() {
-  const es = new EventSource("/api/events");
+  const es = new EventSource(`/api/events?session=${encodeURIComponent(SESSION)}`);
   es.addEventListener("state", (e) => applyState(JSON.parse(e.data)));
-  es.addEventListener("plan_created", (e) => {
-    const ev = JSON.parse(e.data);
-    if (ev.source === CLIENT_ID) return; // our own: handled by the POST's answer
-  });
-  es.onerror = () => { /* EventSource reconnects by itself; the 'hello' state resyncs */ };
+  es.addEventListener("tour_saved", () => tours.refresh());
+  es.addEventListener("tour_deleted", () => tours.refresh());
+  es.onopen = () => { if (S.offline && !S.follow) inputsChanged({ record: false }); };
 }
 
-// ---------------------------------------------------------------- upload
+// ---------------------------------------------------------------- upload, keys, wiring
 async function upload(files) {
   if (!files.length) return;
-  const sceneExt = /\.(json|geojson|ya?ml|map)$/i;
-  const main = [...files].find((f) => sceneExt.test(f.name)) || files[0];
+  const main = [...files].find((f) => /\.(json|geojson|ya?ml|map)$/i.test(f.name)) || files[0];
   const fd = new FormData();
   fd.append("file", main, main.name);
   for (const f of files) if (f !== main) fd.append(`extra-${f.name}`, f, f.name);
   status(`Uploading ${main.name}…`, "busy");
-  const r = await api("/api/scenes", { method: "POST", body: fd });
+  const r = await api("/api/scenes", { method: "POST", body: fd }).catch((e) => ({ ok: false, status: 0, body: e.message }));
+  if (r.status === 401) askKey();
   if (!r.ok) { status(`Upload failed (${r.status}): ${errorText(r.body)}`, "bad"); return; }
   await loadScenes(r.body.id);
   await selectScene(r.body.id);
   if (!S.scene?.tour) status(`Uploaded “${r.body.name}”: click the map to add waypoints.`, "warn");
 }
 
-// ---------------------------------------------------------------- wiring
+function askKey() { $("apikey-row").hidden = false; $("apikey").focus(); }
+
+function undoRedo(step) {
+  const snap = step === "undo" ? history.undo() : history.redo();
+  if (snap) restore(snap);
+}
+
 function wire() {
-  buildWeightSliders();
-  $("scene").addEventListener("change", (e) => selectScene(e.target.value));
+  $("scene").addEventListener("change", (e) => { tours.setCurrent(null); selectScene(e.target.value); });
   $("upload-btn").addEventListener("click", () => $("upload").click());
   $("upload").addEventListener("change", (e) => { upload(e.target.files); e.target.value = ""; });
-  for (const r of document.querySelectorAll("input[name=planner]")) r.addEventListener("change", () => changed());
-  $("wp-reset").addEventListener("click", () => { map.setWaypoints(S.scene?.tour?.waypoints || [], -1); changed(); });
-  $("wp-clear").addEventListener("click", () => { map.setWaypoints([], -1); changed(); $("map").focus(); });
-  $("play").addEventListener("click", togglePlay);
-  const time = $("time");
-  time.addEventListener("input", () => {
-    S.scrubbing = true;
-    S.playback.t = Number(time.value);
-    S.playback.at = performance.now();
-    drawPose();
-    const now = performance.now();
-    if (now - S.lastScrubPost > 50) { S.lastScrubPost = now; postPlayback({ t: S.playback.t }); }
-  });
-  time.addEventListener("change", () => { S.scrubbing = false; postPlayback({ t: Number(time.value) }); });
-  $("speed").addEventListener("change", (e) => {
-    S.playback.t = currentTime(); S.playback.at = performance.now(); S.playback.speed = Number(e.target.value);
-    postPlayback({ speed: S.playback.speed, t: S.playback.t });
-  });
+  for (const r of document.querySelectorAll("input[name=planner]")) r.addEventListener("change", () => { params.setPlanner(planner()); inputsChanged(); });
+  $("wp-reset").addEventListener("click", () => { map.setWaypoints(S.scene?.tour?.waypoints || [], -1); inputsChanged(); });
+  $("wp-clear").addEventListener("click", () => { map.setWaypoints([], -1); inputsChanged(); $("map").focus(); });
+  $("reset-defaults").addEventListener("click", () => { params.reset(); loadForbidden(); inputsChanged(); });
+  $("cancel").addEventListener("click", () => { queue.cancel(); clearTimeout(timer); clearPlan("Planning cancelled: change an input to plan again.", "warn"); });
+  $("undo").addEventListener("click", () => undoRedo("undo"));
+  $("redo").addEventListener("click", () => undoRedo("redo"));
+  $("zoom-in").addEventListener("click", () => map.zoomAt(1.4));
+  $("zoom-out").addEventListener("click", () => map.zoomAt(1 / 1.4));
+  $("zoom-fit").addEventListener("click", () => map.fit());
+  viewer.fillFollow($("follow"), null, false);
+  $("follow").addEventListener("focus", () => viewer.fillFollow($("follow"), S.follow));
+  $("follow").addEventListener("change", (e) => setFollow(e.target.value));
+  $("apikey").value = apiKey();
+  $("apikey").addEventListener("change", async (e) => { setApiKey(e.target.value.trim()); await viewer.start(); if (!S.follow) inputsChanged({ record: false }); });
+  $("pip-on").addEventListener("change", (e) => { $("pip-box").hidden = !e.target.checked; });
+  window.addEventListener("online", () => { if (S.offline && !S.follow) inputsChanged({ record: false }); });
   document.addEventListener("keydown", (e) => {
+    const tag = e.target.tagName, typing = tag === "TEXTAREA" || (tag === "INPUT" && ["text", "number", "password"].includes(e.target.type));
+    if ((e.ctrlKey || e.metaKey) && !typing && (e.key === "z" || e.key === "Z" || e.key === "y")) {
+      e.preventDefault();
+      undoRedo(e.key === "y" || e.shiftKey ? "redo" : "undo");
+      return;
+    }
     if (e.key !== " " || e.ctrlKey || e.metaKey || e.altKey) return;
-    const tag = e.target.tagName;
-    if (tag === "BUTTON" || tag === "SELECT" || tag === "TEXTAREA" || tag === "A" ||
-        (tag === "INPUT" && !["range", "radio"].includes(e.target.type))) return;
+    if (tag === "BUTTON" || tag === "SELECT" || tag === "TEXTAREA" || tag === "A" || (tag === "INPUT" && !["range", "radio", "checkbox"].includes(e.target.type))) return;
     e.preventDefault();
-    togglePlay();
+    playback.toggle();
   });
 }
 
-async function viewerIframe() {
-  const r = await api("/api/viewer");
-  if (!r.ok || !r.body.enabled) {
-    $("viewer").replaceWith(Object.assign(document.createElement("p"), { className: "help", textContent: "The 3D viewer is not running." }));
-    return null;
-  }
-  S.viewerPort = r.body.port;
-  // The viewer binds the service's host (127.0.0.1 by default); "localhost" may resolve to
-  // ::1 first, which it does not listen on, so name it by its address. (Served as
-  // "localhost", the page then also gets the 3D view in its own renderer process.)
-  const host = location.hostname === "localhost" ? "127.0.0.1" : location.hostname;
-  $("viewer").src = `${location.protocol}//${host}:${r.body.port}/`;
-  return r.body.state;
-}
+function frame() { if (S.plan) playback.render(); requestAnimationFrame(frame); }
 
 async function main() {
   wire();
   await loadScenes();
-  const st = await viewerIframe();
+  const st = await viewer.start();
+  if (st) playback.apply(st);
   connectEvents();
-  if (st?.plan_id) {
-    applyState({ ...st, plan_id: null });
-    const r = await api(`/api/plans/${st.plan_id}`);
-    if (r.ok) {
-      await adoptPlan(st.plan_id, st.scene_id);
-    } else {
-      await selectScene(st.scene_id || S.scenes[0].id);
-    }
-  } else {
-    await selectScene(st?.scene_id || S.scenes[0].id);
-  }
+  const tourId = new URLSearchParams(location.search).get("tour");
+  const saved = JSON.parse(sessionStorage.getItem(STATE_KEY) || "null");
+  if (tourId && await tours.open(tourId)) { /* the tour is planned */ }
+  else if (saved?.sceneId && S.scenes.some((s) => s.id === saved.sceneId)) {
+    await selectScene(saved.sceneId, { waypoints: saved.waypoints, values: saved.values, planner: saved.planner });
+  } else await selectScene(S.scenes.find((s) => s.id === "factory")?.id || S.scenes[0].id);
+  tours.refresh();
   requestAnimationFrame(frame);
 }
 
-main().catch((e) => { S.marks.errors.push(String(e)); status(`Error: ${e.message}`, "bad"); });
+main().catch((e) => {
+  S.marks.errors.push(String(e));
+  status(e instanceof Offline ? "Offline: the server cannot be reached. Reload when it is back." : `Error: ${e.message}`, "bad");
+});

@@ -1,9 +1,10 @@
 """The page in real headless Chromium (Debian's, driven by playwright) against a real server.
 
 Loads ``/``, picks a scene, clicks three waypoints, moves a weight slider and checks that
-a new plan arrived (status line and API), that the embedded viser client holds the guide,
-camera and cone nodes, that the console stayed clean, and saves non-blank screenshots to
-``artifacts/``. Also measures slider change -> new plan drawn on the 515-step paper case.
+a new plan arrived (status line and API), that the embedded viser client (this tab's own
+session) holds the guide, camera and cone nodes, that the console stayed clean, and saves
+non-blank screenshots to ``artifacts/``. Also measures slider change -> new plan drawn on
+the 515-step paper case. The helpers here serve the other page tests (``test_page_*.py``).
 """
 
 from __future__ import annotations
@@ -39,12 +40,32 @@ class Console:
         page.on("response", lambda r: self.errors.append(f"HTTP {r.status}: {r.url}") if r.status == 404 else None)
 
 
-def open_page(browser, server: LiveServer):
-    page = browser.new_page(viewport={"width": 1280, "height": 720})
+def open_page(browser, server: LiveServer, path: str = "/", *, width: int = 1280, height: int = 720,
+              wait_plan: bool = True, context=None):
+    if context is not None:
+        page = context.new_page()
+        page.set_viewport_size({"width": width, "height": height})
+    else:
+        page = browser.new_page(viewport={"width": width, "height": height})
     console = Console(page)
-    page.goto(server.base + "/")
-    page.wait_for_function("window.__camtrack && window.__camtrack.plan && !window.__camtrack.pending", timeout=T)
+    page.goto(server.base + path)
+    if wait_plan:
+        page.wait_for_function("window.__camtrack && window.__camtrack.plan && !window.__camtrack.pending", timeout=T)
     return page, console
+
+
+def settled(page, cond: str = "true") -> None:
+    """Wait until the page plans nothing and ``cond`` (JS) holds."""
+    page.wait_for_function(f"window.__camtrack && !window.__camtrack.pending && ({cond})", timeout=T)
+
+
+def session_of(page) -> str:
+    return page.evaluate("window.__camtrack.session")
+
+
+def viewer_state(server: LiveServer, page) -> dict:
+    return httpx.get(f"{server.base}/api/viewer", headers={"X-Camtrack-Session": session_of(page)},
+                     timeout=30).json()["state"]
 
 
 def viewer_frame(page):
@@ -105,7 +126,7 @@ def test_page_plan_tune_and_view(browser, server: LiveServer) -> None:
     assert got.status_code == 200 and got.json()["weights"]["direction"] == 300
     assert len(got.json()["waypoints"]) == 3
     page.wait_for_function("window.__camtrack.marks.viewerShown[window.__camtrack.planId] !== undefined", timeout=T)
-    assert httpx.get(f"{server.base}/api/viewer").json()["state"]["plan_id"] == plan_id
+    assert viewer_state(server, page)["plan_id"] == plan_id  # this tab's session in the viewer
 
     # the map shows the plan and the pose; the viewer holds guide, camera and cone
     for sel in (".path.guide", ".path.camera", "#cone", "#guide-marker", "#camera-marker"):
@@ -123,8 +144,7 @@ def test_page_plan_tune_and_view(browser, server: LiveServer) -> None:
     page.keyboard.press("Space")
     page.wait_for_function("window.__camtrack.playback.playing === true", timeout=T)
     page.wait_for_function("Number(document.getElementById('time').value) > 1", timeout=T)
-    httpx_state = httpx.get(f"{server.base}/api/viewer").json()["state"]
-    assert httpx_state["playing"] is True
+    assert viewer_state(server, page)["playing"] is True
     screenshot(page, "page-factory.png")
     page.keyboard.press("Space")
     page.wait_for_function("window.__camtrack.playback.playing === false", timeout=T)

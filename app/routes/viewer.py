@@ -1,18 +1,32 @@
-"""The viewer's HTTP side: its address and state, playback, the event stream, the tour export.
+"""The viewer's HTTP side: its address and per-session state, playback, following, tokens,
+the event stream, the tour export.
 
-- ``GET /api/viewer``: ``{url, port, enabled, state}``; ``state`` is the viewer's shown plan
-  and playback clock ``{plan_id, scene_id, t, t_end, playing, speed, rev}``.
-- ``POST /api/viewer/playback`` ``{t?, playing?, speed?}``: change the shared playback.
-- ``POST /api/viewer/show`` ``{plan_id}``: show a stored plan in every browser.
-- ``GET /api/events``: server-sent events, ``plan_created`` and ``state`` (see app/events.py).
+Every call names the page's session with the ``X-Camtrack-Session`` header (or a
+``session`` query parameter); none means the ``latest`` channel (the viewer opened on its
+own). Writes need ``X-API-Key`` when the service has one.
+
+- ``GET /api/viewer``: ``{url, port, enabled, auth_required, state}``; ``state`` is the
+  session's ``{session, plan_id, scene_id, t, t_end, playing, speed, rev, watch, clients}``.
+- ``POST /api/viewer/token``: ``{token, expires_in, query}``: what a browser puts in the
+  viewer's websocket URL (needed when the service has an API key).
+- ``POST /api/viewer/playback`` ``{t?, playing?, speed?}``: the session's playback.
+- ``POST /api/viewer/show`` ``{plan_id}``: show a stored plan in the session's viewer.
+- ``POST /api/viewer/clear``: show no plan (the page's inputs have none).
+- ``POST /api/viewer/follow`` ``{target}``: watch ``"api"``, ``"latest"`` or another
+  session (by the ``id`` of ``GET /api/viewer/sessions``); null stops.
+- ``GET /api/viewer/sessions``: what one can follow.
+- ``GET /api/events``: server-sent events: ``plan_created``, ``tour_saved``,
+  ``tour_deleted`` and the session's own ``state``.
 - ``GET /api/plans/{id}/tour.html``: the animated tour as a standalone HTML page.
 """
 
 from __future__ import annotations
 
 import asyncio
+import re
 import time
 from typing import Annotated
+from urllib.parse import urlencode
 
 import orjson
 from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response
@@ -20,17 +34,20 @@ from fastapi.responses import FileResponse, StreamingResponse
 from pydantic import BaseModel, Field
 from starlette.concurrency import run_in_threadpool
 
-from app.deps import get_service
+from app.deps import get_service, require_api_key
 from app.events import CLOSED, EventBus
 from app.routes.plans import PlanId
 from app.schemas import Message
 from app.service import PLAN_ID_PATTERN, PlanService
 from app.viewer import Viewer, tour_html
+from app.viewer.channels import LATEST
 
 router = APIRouter(tags=["viewer"])
 
 STREAM_MAX_S = 300.0   # streams end after this long; EventSource reconnects on its own
 KEEPALIVE_S = 15.0
+SESSION_PATTERN = r"^[!-~]{1,128}$"
+_WRITE = [Depends(require_api_key)]
 
 
 class Playback(BaseModel):
@@ -41,6 +58,20 @@ class Playback(BaseModel):
 
 class Show(BaseModel):
     plan_id: str = Field(pattern=PLAN_ID_PATTERN)
+
+
+class Follow(BaseModel):
+    target: str | None = Field(None, max_length=64, description='"api", "latest", a session\'s watch id, or null')
+
+
+def session_key(request: Request, session: str | None = None) -> str:
+    """The request's session (header, else query), else ``latest``; 422 for a malformed one."""
+    value = request.headers.get("x-camtrack-session") or session
+    if not value:
+        return LATEST
+    if not re.match(SESSION_PATTERN, value) or value in ("api",):
+        raise HTTPException(422, "X-Camtrack-Session must be 1 to 128 printable ASCII characters")
+    return value
 
 
 def _viewer(request: Request) -> Viewer:
@@ -54,25 +85,64 @@ def _bus(request: Request) -> EventBus:
     return request.app.state.events
 
 
-@router.get("/api/viewer", summary="The 3D viewer's address and its state")
-def viewer_info(request: Request) -> dict:
+@router.get("/api/viewer", summary="The 3D viewer's address and the session's state")
+def viewer_info(request: Request, session: Annotated[str | None, Query(max_length=128)] = None) -> dict:
     v = getattr(request.app.state, "viewer", None)
     if v is None or v.port is None:
-        return {"enabled": False, "url": None, "port": None, "state": None}
+        return {"enabled": False, "url": None, "port": None, "state": None, "auth_required": False}
     settings = request.app.state.settings
     host = settings.host if settings.host not in ("0.0.0.0", "::", "") else (request.url.hostname or "localhost")
-    return {"enabled": True, "url": f"http://{host}:{v.port}/", "port": v.port, "state": v.state()}
+    return {"enabled": True, "url": f"http://{host}:{v.port}/", "port": v.port, "auth_required": v.auth_required,
+            "state": v.state(session_key(request, session))}
 
 
-@router.post("/api/viewer/playback", summary="Play, pause, scrub or change the speed (all browsers)")
+@router.post("/api/viewer/token", dependencies=_WRITE, summary="A short-lived token for the viewer's websocket")
+def viewer_token(request: Request) -> dict:
+    v = _viewer(request)
+    key = session_key(request)
+    token = v.tokens.issue(key)
+    query = urlencode({"session": key, "token": token, "embed": 1})
+    return {"token": token, "expires_in": v.tokens.ttl_s, "query": query,
+            "watch_id": None if key == LATEST else v.tokens.watch_id(key)}
+
+
+@router.post("/api/viewer/playback", dependencies=_WRITE, summary="Play, pause, scrub or change the speed")
 def viewer_playback(body: Playback, request: Request) -> dict:
-    return _viewer(request).set_playback(t=body.t, playing=body.playing, speed=body.speed, reason="page")
+    return _viewer(request).set_playback(session_key(request), t=body.t, playing=body.playing, speed=body.speed,
+                                         reason="page")
 
 
-@router.post("/api/viewer/show", summary="Show a stored plan in the viewer (all browsers)",
+@router.post("/api/viewer/show", dependencies=_WRITE, summary="Show a stored plan in the session's viewer",
              responses={404: {"model": Message, "description": "no such plan"}})
 async def viewer_show(body: Show, request: Request) -> dict:
-    return await asyncio.wrap_future(_viewer(request).submit_show(body.plan_id))  # unknown: PlanNotFound, 404
+    v = _viewer(request)
+    return await asyncio.wrap_future(v.submit_show(body.plan_id, session_key(request)))  # unknown: 404
+
+
+@router.post("/api/viewer/clear", dependencies=_WRITE, summary="Show no plan in the session's viewer")
+async def viewer_clear(request: Request) -> dict:
+    v = _viewer(request)
+    key = session_key(request)
+    await asyncio.wrap_future(v.clear(key))
+    return v.state(key)
+
+
+@router.post("/api/viewer/follow", dependencies=_WRITE, summary="Watch another session or the API's plans",
+             responses={404: {"model": Message}})
+def viewer_follow(body: Follow, request: Request) -> dict:
+    key = session_key(request)
+    if key == LATEST:
+        raise HTTPException(422, "following needs a session (X-Camtrack-Session)")
+    return _viewer(request).follow(key, body.target)
+
+
+@router.get("/api/viewer/sessions", summary="What a page can follow")
+def viewer_sessions(request: Request) -> dict:
+    v = getattr(request.app.state, "viewer", None)
+    if v is None:
+        return {"items": []}
+    key = session_key(request)
+    return {"items": v.sessions(key)}
 
 
 def _sse(event: dict) -> bytes:
@@ -80,10 +150,12 @@ def _sse(event: dict) -> bytes:
     return b"event: " + event["type"].encode() + b"\ndata: " + orjson.dumps(data) + b"\n\n"
 
 
-@router.get("/api/events", summary="Server-sent events: plan_created, state",
+@router.get("/api/events", summary="Server-sent events: plan_created, tour_saved, tour_deleted, state",
             response_class=StreamingResponse, responses={200: {"content": {"text/event-stream": {}}}})
-async def events(request: Request) -> StreamingResponse:
+async def events(request: Request, session: Annotated[str | None, Query(max_length=128)] = None
+                 ) -> StreamingResponse:
     bus = _bus(request)
+    key = session_key(request, session)
     q = bus.subscribe()
     v = getattr(request.app.state, "viewer", None)
 
@@ -92,7 +164,7 @@ async def events(request: Request) -> StreamingResponse:
         try:
             yield b"retry: 500\n\n"
             if v is not None:
-                yield _sse({"type": "state", "reason": "hello", **v.state()})
+                yield _sse({"type": "state", "reason": "hello", **v.state(key)})
             while time.monotonic() - started < STREAM_MAX_S:
                 try:
                     ev = await asyncio.wait_for(q.get(), timeout=KEEPALIVE_S)
@@ -103,6 +175,8 @@ async def events(request: Request) -> StreamingResponse:
                     continue
                 if ev is CLOSED or ev.get("type") == CLOSED["type"]:
                     break
+                if ev.get("type") == "state" and ev.get("session", LATEST) != key:
+                    continue  # another session's playback
                 yield _sse(ev)
         finally:
             bus.unsubscribe(q)

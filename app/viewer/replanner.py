@@ -1,10 +1,10 @@
 """Replanning from the viewer ("Replan from here" and the weight sliders).
 
-Requests are coalesced: one replan runs at a time on its own thread, and while it runs
-only the newest request waits (each slider step asks again; the last setting wins).
-The replan itself is the plan service's (:meth:`app.service.PlanService.replan`), the
-very one ``POST /api/plans/{id}/replan`` calls, so it passes the same limits, pool and
-deadline.
+Requests are coalesced per channel: one replan runs at a time on its own thread, and
+while it runs only the newest request waits (each slider step asks again; the last
+setting wins). The replan itself is the plan service's
+(:meth:`app.service.PlanService.replan`), the very one ``POST /api/plans/{id}/replan``
+calls, so it passes the same limits, pool and deadline.
 """
 
 from __future__ import annotations
@@ -22,13 +22,15 @@ __all__ = ["Replanner", "ReplanJob", "replan_time"]
 @dataclass(frozen=True)
 class ReplanJob:
     """Replan ``plan`` (stored as ``plan_id``) from about ``t`` with ``weights`` merged over
-    its own; ``client`` is the browser that asked (it gets a notification on failure)."""
+    its own, for channel ``key``; ``client`` is the browser that asked (it gets a
+    notification on failure)."""
 
     plan_id: str
     plan: Plan
     t: float
     weights: dict[str, float]
     client: Any = None
+    key: str = "latest"
 
 
 def replan_time(plan: Plan, t: float) -> float:

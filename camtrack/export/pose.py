@@ -1,5 +1,5 @@
 """Where the guide and the camera are at a time ``t`` of a plan (the viewer's playback and
-the tour export both animate through it)."""
+every export animate through it)."""
 
 from __future__ import annotations
 

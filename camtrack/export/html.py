@@ -1,23 +1,28 @@
-"""The animated tour as one standalone HTML page (viser's scene serializer):
-``GET /api/plans/{id}/tour.html``."""
+"""The animated tour as one standalone HTML page (viser's scene serializer)."""
 
 from __future__ import annotations
 
+import html
+import re
+
 import numpy as np
 
-from app.viewer.clock import FPS
-from app.viewer.pose import pose_at
-from app.viewer.scene3d import apply_pose, build_plan, build_scene, overview_camera
+from camtrack.export.pose import pose_at
+from camtrack.export.scene3d import apply_pose, build_plan, build_scene, overview_camera
 from camtrack.plan import Plan
 from camtrack.scene import Scene
 
-__all__ = ["tour_html"]
+__all__ = ["FPS", "tour_html"]
+
+FPS = 30.0
+_TITLE = re.compile(r"<title>.*?</title>", re.S)
 
 
 def tour_html(scene: Scene, plan: Plan, *, speed: float = 4.0, max_frames: int = 900) -> str:
     """The tour played at ``speed`` x real time, at most ``max_frames`` frames (30 per second).
 
-    Built in a private, short-lived viser server so live viewers are not disturbed.
+    Built in a private, short-lived viser server (port chosen by the OS) so live viewers
+    are not disturbed. The scene's name appears only in the page's title, escaped.
     """
     # viser takes ~0.25 s to import: only processes that draw (viewer, export) pay for it
     import viser
@@ -39,6 +44,10 @@ def tour_html(scene: Scene, plan: Plan, *, speed: float = 4.0, max_frames: int =
                 with server.atomic():
                     apply_pose(nodes, pose_at(plan, float(t)))
                 ser.insert_sleep(pause)
-        return ser.as_html()
+        page = ser.as_html()
     finally:
         server.stop()
+    title = f"<title>camtrack tour: {html.escape(scene.name, quote=True)}</title>"
+    if _TITLE.search(page):
+        return _TITLE.sub(lambda _m: title, page, count=1)
+    return page.replace("</head>", title + "</head>", 1)
