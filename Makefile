@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
-.PHONY: install run test bench plan scenes clean fuzz audit load
+.PHONY: install install-run run test bench plan scenes clean fuzz audit load docker
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -15,15 +15,29 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-run: install
-	@echo "camtrack: open the page at http://localhost:$${CAMTRACK_PORT:-8000}/ (3D viewer on port $${CAMTRACK_VIEWER_PORT:-8080})"
-	$(BIN)/python -m app
+# `make run` needs only what running needs (no dev or bench extras); it prints the page's
+# address once the server answers, with the viewer's real port (viser moves on when its port is taken)
+RUN_STAMP := $(VENV)/.run-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
+
+$(RUN_STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e .
+	@rm -f $(VENV)/.run-*
+	@touch $@
+
+install-run: $(RUN_STAMP)
+
+run: install-run
+	@$(BIN)/python -m app & pid=$$!; trap 'kill $$pid 2>/dev/null; wait $$pid' INT TERM; \
+	$(BIN)/python -m app.viewer.ready --pid $$pid; wait $$pid
 
 plan: install
 	$(BIN)/camtrack plan factory --out /tmp/camtrack-factory-plan.json
 
 test: install
 	bash scripts/ensure_chromium.sh
+	bash scripts/ensure_nginx.sh >/dev/null
 	CAMTRACK_TEST_POSTGRES_URL="$$(bash scripts/ensure_postgres.sh)" $(BIN)/python -m pytest -q
 
 # longer fuzzing: schemathesis and the importer fuzzers with a larger, random budget
@@ -46,7 +60,13 @@ bench: install
 	$(BIN)/python benchmarks/bench_api.py
 	$(BIN)/python benchmarks/bench_page.py
 	$(BIN)/python benchmarks/bench_storm.py
+	$(BIN)/python benchmarks/bench_burst.py
 	$(BIN)/python benchmarks/load_test.py
+
+# build the image (on a local Debian base when no registry answers), run it, check health, a plan,
+# a restart keeping the data volume, non-root (~4 min the first time; not part of `make test`)
+docker:
+	bash scripts/docker_check.sh
 
 scenes: install
 	$(BIN)/python scripts/make_scenes.py

@@ -122,15 +122,31 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-
+    """Validate PLAN in SCENE: against ``--request``'s limits and waypoints when given (its
+    scene must be SCENE), else against the plan's own (and say so)."""
+    params = waypoints = None
     try:
         scene = _lookup(args.scene) if not Path(args.scene).exists() else load_scene(args.scene)
         if scene is None:
             return _fail(f"{args.scene}: no such file or bundled scene")
         plan = Plan.from_dict(_read_json(args.plan))
+        if args.request:
+            req = PlanRequest.from_dict(_read_json(args.request), scene_lookup=bundled_scene)
+            if req.scene.sha256 != scene.sha256:
+                named = f"scene_id {req.scene_id!r}" if req.scene_id is not None else "an inline scene"
+                return _fail(f"{args.request}: the request names {named} ({req.scene.name!r}, sha256 "
+                             f"{req.scene.sha256[:12]}...), not {args.scene} ({scene.name!r}, sha256 "
+                             f"{scene.sha256[:12]}...)")
+            params = req.params
+            waypoints = req.waypoints if req.waypoints is not None else req.scene.tour.waypoints
     except (FieldError, ValueError) as e:
         return _fail(str(e))
-    report = validate_plan(scene, plan)
+    report = validate_plan(scene, plan, params, waypoints=waypoints)
+    if params is None:
+        print(f"{args.plan}: no --request: checking against the plan's own limits and waypoints, "
+              f"as the plan states them")
+    else:
+        print(f"{args.plan}: checking against the limits and waypoints of {args.request}")
     print(f"{args.plan}: plan status {plan.status}; " + report.summary())
     return 0 if report.ok else 1
 
@@ -144,9 +160,18 @@ def cmd_scenes(args: argparse.Namespace) -> int:
 
 
 def cmd_import(args: argparse.Namespace) -> int:
-
+    """Convert a layout map to a scene document; the import summary goes to stderr."""
     try:
-        scene = load_scene(args.map)
+        scen = None
+        if args.scen:
+            try:
+                scen = Path(args.scen).read_text(encoding="utf-8")
+            except (OSError, UnicodeDecodeError) as e:
+                return _fail(f"{args.scen}: cannot read the .scen file: {getattr(e, 'strerror', None) or e}")
+        level: int | str | None = args.level
+        if level is not None and level.strip().lstrip("-").isdigit():
+            level = int(level)
+        scene = load_scene(args.map, scen=scen, level=level)
     except (FieldError, ValueError) as e:
         return _fail(str(e))
     text = json.dumps(scene.to_dict(), indent=1)
@@ -154,8 +179,37 @@ def cmd_import(args: argparse.Namespace) -> int:
         Path(args.out).write_text(text + "\n", encoding="utf-8")
     else:
         sys.stdout.write(text + "\n")
-    print(f"imported {args.map}: {len(scene.obstacles)} obstacles in {scene.width:g} x {scene.height:g}",
-          file=sys.stderr)
+    summary = scene.extra.get("import") if isinstance(scene.extra.get("import"), dict) else {}
+    res = f", resolution {scene.resolution:g} {scene.units}" if scene.resolution is not None else ""
+    tour = f", tour of {len(scene.tour.waypoints)} waypoints" if scene.tour is not None else ", no tour"
+    print(f"imported {args.map} ({summary.get('format', 'scene')}): {len(scene.obstacles)} obstacles in "
+          f"{scene.width:g} x {scene.height:g} {scene.units}{res}{tour}", file=sys.stderr)
+    counts = [f"{k} {v}" for k, v in summary.items()
+              if isinstance(v, int) and not isinstance(v, bool) and k not in ("resolution",)]
+    details = [f"{k} {v}" for k, v in summary.items() if isinstance(v, str) and k not in ("format", "units")]
+    if counts or details:
+        print("  " + ", ".join(details + counts), file=sys.stderr)
+    for w in summary.get("warnings") or []:
+        print(f"  warning: {w}", file=sys.stderr)
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+
+    from camtrack.export import export_plan
+
+    try:
+        scene = _lookup(args.scene) if not Path(args.scene).exists() else load_scene(args.scene)
+        if scene is None:
+            return _fail(f"{args.scene}: no such file or bundled scene")
+        doc = _read_json(args.plan)
+        plan = Plan.from_dict(doc)
+        out = export_plan(scene, plan, args.format, name=Path(args.plan).stem, doc=doc, speed=args.speed)
+    except (FieldError, ValueError) as e:
+        return _fail(str(e))
+    target = Path(args.out) if args.out else Path(out.filename)
+    target.write_bytes(out.data)
+    print(f"wrote {target} ({len(out.data)} bytes, {args.format})", file=sys.stderr)
     return 0
 
 
@@ -170,16 +224,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--compact", action="store_true", help="write compact JSON")
     p.add_argument("--quiet", action="store_true", help="no summary on stderr")
     p.set_defaults(func=cmd_plan)
-    v = sub.add_parser("validate", help="check a plan against its scene exactly")
-    v.add_argument("scene")
-    v.add_argument("plan")
+    v = sub.add_parser("validate", help="check a plan against its scene exactly, at every instant")
+    v.add_argument("scene", help="a scene file (any imported format) or a bundled scene id")
+    v.add_argument("plan", help="a camtrack.plan/1 document")
+    v.add_argument("--request", help="check against this request's params and waypoints (its scene must be SCENE); "
+                                     "default: the plan's own")
     v.set_defaults(func=cmd_validate)
     s = sub.add_parser("scenes", help="list the bundled scenes")
     s.set_defaults(func=cmd_scenes)
-    i = sub.add_parser("import", help="convert a layout map (ROS YAML, MovingAI .map, HouseExpo, GeoJSON) to camtrack.scene/1")
+    i = sub.add_parser("import", help="convert a layout map (ROS YAML, MovingAI .map, HouseExpo, GeoJSON, IMDF .zip "
+                                      "or folder, USC JSON) to camtrack.scene/1; the import summary goes to stderr")
     i.add_argument("map")
-    i.add_argument("--out")
+    i.add_argument("--out", help="write the scene here (default: stdout)")
+    i.add_argument("--scen", help="MovingAI .scen file: its longest problem with clearance becomes the tour")
+    i.add_argument("--level", help="IMDF level: an ordinal (default 0, the ground level) or a level id")
     i.set_defaults(func=cmd_import)
+    e = sub.add_parser("export", help="export a plan: json, csv (with units), gltf (glTF 2.0), mp4 (through the "
+                                      "camera) or html (the standalone 3D tour)")
+    e.add_argument("plan", help="a camtrack.plan/1 document")
+    e.add_argument("--scene", required=True, help="the plan's scene: a scene file or a bundled scene id")
+    e.add_argument("--format", required=True, choices=["json", "csv", "gltf", "mp4", "html"])
+    e.add_argument("--out", help="the file to write (default: the plan's name with the format's extension)")
+    e.add_argument("--speed", type=float, default=4.0, help="playback speed of mp4 and html (x real time)")
+    e.set_defaults(func=cmd_export)
     return ap
 
 

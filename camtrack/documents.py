@@ -281,6 +281,9 @@ class SceneDocument(_Open):
         min_length=4, max_length=4, unit="scene units")
     obstacles: list[ObstacleDocument] = doc_field("The obstacles; ids unique.", [])
     tour: TourDocument | None = doc_field("The default tour, if any.", None)
+    resolution: Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0)] | None = doc_field(
+        "Cell size of the raster the scene was imported from (ROS, MovingAI), in scene units; omitted or null "
+        "for vector sources.", None, unit="scene units")
 
 
 class GeoJSONFeature(_Open):

@@ -117,7 +117,7 @@ def test_bundled_scene_documents_validate(path):
     SceneDocument.model_validate(doc)
     normalised = Scene.from_dict(doc).to_dict()
     SceneDocument.model_validate(normalised)
-    assert set(doc) - {"schema", "name", "units", "description", "bounds", "obstacles", "tour"} \
+    assert set(doc) - {"schema", "name", "units", "description", "bounds", "obstacles", "tour", "resolution"} \
         <= set(SceneDocument.model_validate(doc).model_extra)
 
 
