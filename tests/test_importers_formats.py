@@ -382,7 +382,8 @@ IMPORT_BIG_MAP = textwrap.dedent('''
     t0 = time.perf_counter()
     scene = load_scene(sys.argv[1] + "/m.yaml")
     dt = time.perf_counter() - t0
-    print(dt, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, len(scene.obstacles), scene.n_vertices)
+    hwm = next(int(x.split()[1]) for x in open("/proc/self/status") if x.startswith("VmHWM"))  # this image only (ru_maxrss keeps the forking parent's peak)
+    print(dt, hwm / 1024, len(scene.obstacles), scene.n_vertices)
 ''')
 
 
