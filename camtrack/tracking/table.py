@@ -54,18 +54,23 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from camtrack.geometry import EPS, discs_inside
+from camtrack.geometry import EPS, camera_positions, discs_inside
 from camtrack.kernels.packs import Limits
 from camtrack.scene import Scene
 from camtrack.tracking.space import TrackingSpace
 from camtrack.tracking.validity import ExactChecker, Reason
 
-__all__ = ["ClearanceRaster", "SliceLegality", "TableChecker", "clearance_raster", "default_cell"]
+__all__ = ["OUTSIDE_BAND", "ClearanceRaster", "SliceLegality", "TableChecker", "clearance_raster", "default_cell"]
 
 # Codes of the per-cell verdict rasters.
 _AMBIGUOUS = np.uint8(0)
 _CLEAR = np.uint8(1)
 _HIT = np.uint8(2)
+
+#: The code of a configuration outside the band a banded search asked for
+#: (:meth:`TableChecker.band_tables`): not tabulated, so not a legal node of that search.
+#: Distinct from every :class:`~camtrack.tracking.validity.Reason`; never in a failure report.
+OUTSIDE_BAND = np.uint8(255)
 
 #: Absolute tolerance (scene units) kept between a raster bound and a decision threshold:
 #: far above the rounding error of the distances and positions involved.
@@ -294,18 +299,39 @@ class SliceLegality:
         """
         sp = self.space
         ks = np.asarray(ks, dtype=np.int64).reshape(-1)
+        B = len(ks)
+        rays = self.ray_codes(np.repeat(ks, sp.n_phi), np.tile(np.arange(sp.n_phi), B))
+        return rays.reshape(B, sp.n_phi * sp.n_l)
+
+    def ray_codes(self, ks: np.ndarray, iis: np.ndarray) -> np.ndarray:
+        """Reason codes of the grid columns ``(ks[p], iis[p])``: every view distance of one
+        tracking direction in one slice (a band of the grid needs only some of them).
+
+        Parameters
+        ----------
+        ks, iis : ndarray, shape (P,), int
+            Time indices and tracking-direction indices.
+
+        Returns
+        -------
+        ndarray, shape (P, n_l), uint8
+            The codes of ``ExactChecker.compute(ks[p], phi[iis[p]], l)``, column for column.
+        """
+        sp = self.space
+        ks = np.asarray(ks, dtype=np.int64).reshape(-1)
+        iis = np.asarray(iis, dtype=np.int64).reshape(-1)
         if len(ks) and (ks.min() < 0 or ks.max() >= sp.n_t):
             raise IndexError("time index out of range")
-        B = len(ks)
-        n_phi, n_l = sp.n_phi, sp.n_l
-        n = n_phi * n_l
-        out = np.zeros((B, n), dtype=np.uint8)
-        if B == 0:
+        P, n_l = len(ks), sp.n_l
+        out = np.zeros((P, n_l), dtype=np.uint8)
+        if P == 0:
             return out
-        # Same per-element arithmetic as compute(): camera_xy over (B, n).
-        cam = sp.camera_xy(ks[:, None], self._phi_f[None, :], self._l_f[None, :])
-        ok = self._in_range[None, :] & discs_inside(cam.reshape(-1, 2), self._radius, self.scene.bounds,
-                                                   margin=EPS).reshape(B, n)
+        phi_p = sp.phi[iis]
+        # Same per-element arithmetic as compute(): camera_xy over (P, n_l).
+        tr = sp.trajectory
+        cam = camera_positions(tr.xy[ks][:, None, :], tr.theta[ks][:, None], phi_p[:, None], sp.l[None, :])
+        ok = self._in_range.reshape(sp.n_phi, n_l)[iis] & discs_inside(cam.reshape(-1, 2), self._radius,
+                                                                        self.scene.bounds, margin=EPS).reshape(P, n_l)
         out[~ok] = Reason.BOUNDS
         # ---- collision
         if self._mcode is not None:
@@ -316,50 +342,53 @@ class SliceLegality:
             out[hit] = Reason.COLLISION
             ok &= ~hit
             if amb.any():
-                bi, ni = np.nonzero(amb)
+                bi, bj = np.nonzero(amb)
                 self.exact_tests += len(bi)
-                codes = self._exact.codes_many(ks[bi], self._phi_f[ni], self._l_f[ni])
+                codes = self._exact.codes_many(ks[bi], phi_p[bi], sp.l[bj])
                 hit = codes == Reason.COLLISION
-                out[bi[hit], ni[hit]] = Reason.COLLISION
-                ok[bi[hit], ni[hit]] = False
-        # ---- occlusion
+                out[bi[hit], bj[hit]] = Reason.COLLISION
+                ok[bi[hit], bj[hit]] = False
         if self._vr is not None and ok.any():
-            txy = sp.trajectory.xy[ks]  # (B, 2)
-            ok3 = ok.reshape(B, n_phi, n_l)
-            rb, ri = np.nonzero(ok3.any(axis=2))  # rays with a configuration left to test
-            bear = sp.trajectory.theta[ks][rb] + np.pi + sp.phi[ri]  # (R,)
-            ux, uy = np.cos(bear), np.sin(bear)
-            ax = txy[rb, 0, None] + ux[:, None] * self._s  # (R, M)
-            ay = txy[rb, 1, None] + uy[:, None] * self._s
-            f = self._vfield[self._vr.cell_index(ax, ay)]
-            m_tot = f.shape[1]
-            notclear = f <= self._thr_clear
-            first_nc = np.where(notclear.any(-1), notclear.argmax(-1), m_tot)  # (R,)
-            deep = f < self._thr_deep
-            first_deep = np.where(deep.any(-1), deep.argmax(-1), m_tot)
-            sure_clear = first_nc[:, None] > self._m_cover[None, :]  # (R, n_l)
-            sure_block = first_deep[:, None] <= self._m_axis[None, :]
-            okr = ok3[rb, ri]  # (R, n_l)
-            blk = okr & sure_block
-            br, bj = np.nonzero(blk)
-            out[rb[br], ri[br] * n_l + bj] = Reason.OCCLUSION
-            amb = okr & ~sure_block & ~sure_clear
-            if amb.any():
-                ar, aj = np.nonzero(amb)
-                rows = f[ar]  # (A, M)
-                dec_clear = np.all(rows > self._need_tab[aj], axis=1)
-                dec_block = np.any(rows < self._rin_tab[aj], axis=1) & ~dec_clear
-                bi, ni = rb[ar], ri[ar] * n_l + aj
-                out[bi[dec_block], ni[dec_block]] = Reason.OCCLUSION
-                rest = ~(dec_clear | dec_block)
-                bi, ni = bi[rest], ni[rest]
-                if len(bi):
-                    self.exact_tests += len(bi)
-                    # the exact codes (the compiled kernels, shapely within DELTA of a boundary)
-                    codes = self._exact.codes_many(ks[bi], self._phi_f[ni], self._l_f[ni])
-                    occ = codes == Reason.OCCLUSION
-                    out[bi[occ], ni[occ]] = Reason.OCCLUSION
+            self._occlusion(ks, phi_p, ok, out)
         return out
+
+    def _occlusion(self, ks: np.ndarray, phi_p: np.ndarray, ok: np.ndarray, out: np.ndarray) -> None:
+        """Mark the occluded configurations among ``ok`` of the columns (ks, phi_p) in ``out``."""
+        sp = self.space
+        rb = np.nonzero(ok.any(axis=1))[0]  # rays with a configuration left to test
+        txy = sp.trajectory.xy[ks[rb]]  # (R, 2)
+        bear = sp.trajectory.theta[ks[rb]] + np.pi + phi_p[rb]  # (R,)
+        ux, uy = np.cos(bear), np.sin(bear)
+        ax = txy[:, 0, None] + ux[:, None] * self._s  # (R, M)
+        ay = txy[:, 1, None] + uy[:, None] * self._s
+        f = self._vfield[self._vr.cell_index(ax, ay)]
+        m_tot = f.shape[1]
+        notclear = f <= self._thr_clear
+        first_nc = np.where(notclear.any(-1), notclear.argmax(-1), m_tot)  # (R,)
+        deep = f < self._thr_deep
+        first_deep = np.where(deep.any(-1), deep.argmax(-1), m_tot)
+        sure_clear = first_nc[:, None] > self._m_cover[None, :]  # (R, n_l)
+        sure_block = first_deep[:, None] <= self._m_axis[None, :]
+        okr = ok[rb]  # (R, n_l)
+        blk = okr & sure_block
+        br, bj = np.nonzero(blk)
+        out[rb[br], bj] = Reason.OCCLUSION
+        amb = okr & ~sure_block & ~sure_clear
+        if amb.any():
+            ar, aj = np.nonzero(amb)
+            rows = f[ar]  # (A, M)
+            dec_clear = np.all(rows > self._need_tab[aj], axis=1)
+            dec_block = np.any(rows < self._rin_tab[aj], axis=1) & ~dec_clear
+            bi, bj = rb[ar], aj
+            out[bi[dec_block], bj[dec_block]] = Reason.OCCLUSION
+            rest = ~(dec_clear | dec_block)
+            bi, bj = bi[rest], bj[rest]
+            if len(bi):
+                self.exact_tests += len(bi)
+                # the exact codes (the compiled kernels, shapely within DELTA of a boundary)
+                codes = self._exact.codes_many(ks[bi], phi_p[bi], sp.l[bj])
+                occ = codes == Reason.OCCLUSION
+                out[bi[occ], bj[occ]] = Reason.OCCLUSION
 
 
 class TableChecker:
@@ -386,7 +415,9 @@ class TableChecker:
         self.space = space
         self.block = max(1, int(block))
         self._slicer: SliceLegality | None = None
-        self._tables: dict[int, np.ndarray] = {}
+        # codes of all slices, OUTSIDE_BAND where a column is not tabulated yet
+        self._codes = np.full((space.n_t, space.n_phi, space.n_l), OUTSIDE_BAND, dtype=np.uint8)
+        self._known = np.zeros((space.n_t, space.n_phi), dtype=bool)  # the tabulated columns
         self.counts = self.exact.counts
 
     # the interface, delegated to the exact checker for configurations off the tables
@@ -416,30 +447,56 @@ class TableChecker:
         The first request for a slice computes it and the next ``block - 1`` slices not
         yet known in one vectorised batch.
         """
-        tab = self._tables.get(k)
-        if tab is None:
+        if not self._known[k].all():
             k1 = min(k + self.block, self.space.n_t)
-            self._fill([kk for kk in range(k, k1) if kk not in self._tables])
-            tab = self._tables[k]
-        return tab
+            self._fill(k, k1, None)
+        return self._codes[k].reshape(-1)
 
     def slices_known(self) -> list[int]:
-        """The slices tabulated so far, in order."""
-        return sorted(self._tables)
+        """The slices tabulated in full so far, in order."""
+        return [int(k) for k in np.nonzero(self._known.all(axis=1))[0]]
 
     def slice_tables(self, k0: int, k1: int) -> np.ndarray:
         """Reason codes of slices ``k0 .. k1 - 1``, shape (k1 - k0, n_phi * n_l), uint8."""
-        self._fill([k for k in range(k0, k1) if k not in self._tables])
         if k1 <= k0:
             return np.zeros((0, self.space.slice_size), dtype=np.uint8)
-        return np.stack([self._tables[k] for k in range(k0, k1)])
+        self._fill(k0, k1, None)
+        return self._codes[k0:k1].reshape(k1 - k0, -1).copy()
 
-    def _fill(self, ks: list[int]) -> None:
-        if not ks:
+    def band_tables(self, k0: int, k1: int, columns: np.ndarray) -> np.ndarray:
+        """Slice tables restricted to a band: codes of the columns ``columns`` (computed
+        only there), :data:`OUTSIDE_BAND` everywhere else.
+
+        Parameters
+        ----------
+        k0, k1 : int
+            Slices ``k0 .. k1 - 1``.
+        columns : ndarray of bool, shape (k1 - k0, n_phi)
+            The tracking directions of each slice inside the band (all view distances).
+
+        Returns
+        -------
+        ndarray of uint8, shape (k1 - k0, n_phi * n_l)
+        """
+        if k1 <= k0:
+            return np.zeros((0, self.space.slice_size), dtype=np.uint8)
+        columns = np.asarray(columns, dtype=bool)
+        self._fill(k0, k1, columns)
+        out = np.where(columns[:, :, None], self._codes[k0:k1], OUTSIDE_BAND)
+        return out.reshape(k1 - k0, -1)
+
+    def _fill(self, k0: int, k1: int, columns: np.ndarray | None) -> None:
+        """Tabulate the columns of slices ``k0 .. k1 - 1`` not known yet (all, or those in ``columns``)."""
+        need = ~self._known[k0:k1]
+        if columns is not None:
+            need &= columns
+        bk, bi = np.nonzero(need)
+        if len(bk) == 0:
             return
         if self._slicer is None:
             self._slicer = SliceLegality(self.exact.scene, self.space, exact=self.exact)
-        codes = self._slicer.codes(np.asarray(ks, dtype=np.int64))
+        ks = bk + k0
+        codes = self._slicer.ray_codes(ks, bi)
         self.counts.evaluated += codes.size
-        for kk, row in zip(ks, codes):
-            self._tables[kk] = row
+        self._codes[ks, bi] = codes
+        self._known[ks, bi] = True
