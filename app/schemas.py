@@ -113,7 +113,7 @@ class PlanSummary(BaseModel):
     scene_id: str | None = Field(description="The stored scene's id; null for a plan of an inline scene")
     created_at: datetime = Field(description="When the plan was stored (UTC)")
     status: str = Field(description="ok or infeasible")
-    planner: str = Field(description="bfp or optimal")
+    planner: str = Field(description="beam, bfp or optimal")
     cost: float = doc_field("The plan's cost, eq. (1) over its samples.", unit="cost units")
     planning_ms: float = doc_field("The library's planning time.", unit="ms")
     n_samples: int = doc_field("Samples of the plan.", unit="count")

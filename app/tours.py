@@ -19,6 +19,7 @@ from sqlalchemy import DateTime, String, Text, delete, func, select
 from sqlalchemy.orm import Mapped, mapped_column
 
 from app.store import Base, Store, as_utc, utcnow
+from camtrack.planner import DEFAULT_PLANNER
 
 __all__ = ["NAME_MAX", "TOUR_ID_PATTERN", "Tour", "TourRow", "TourStore", "clean_name", "new_tour_id"]
 
@@ -75,7 +76,7 @@ class Tour:
     def of(cls, row: TourRow) -> Tour:
         d = orjson.loads(row.doc)
         return cls(row.id, row.name, row.scene_id, row.created_at, row.updated_at, d.get("waypoints") or [],
-                   d.get("weights") or {}, d.get("params") or {}, d.get("planner") or "bfp")
+                   d.get("weights") or {}, d.get("params") or {}, d.get("planner") or DEFAULT_PLANNER)
 
     def to_dict(self) -> dict[str, Any]:
         return {"id": self.id, "name": self.name, "scene_id": self.scene_id,

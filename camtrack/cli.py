@@ -18,6 +18,7 @@ from typing import Any
 from camtrack.bundled import bundled_scene, bundled_scenes
 from camtrack.errors import FieldError
 from camtrack.plan import Plan
+from camtrack.planner import DEFAULT_PLANNER, PLANNERS
 from camtrack.request import PlanRequest
 from camtrack.scene import Scene
 from camtrack.scene.loaders import load_scene
@@ -220,7 +221,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scene", nargs="?", help="a scene file (any imported format) or a bundled scene id")
     p.add_argument("--request", help="a plan request document (JSON)")
     p.add_argument("--out", help="write the plan here (default: stdout)")
-    p.add_argument("--planner", choices=["bfp", "optimal"], help="override the planner")
+    p.add_argument("--planner", choices=list(PLANNERS),
+                   help=f"override the planner (default: the request's, else {DEFAULT_PLANNER})")
     p.add_argument("--compact", action="store_true", help="write compact JSON")
     p.add_argument("--quiet", action="store_true", help="no summary on stderr")
     p.set_defaults(func=cmd_plan)

@@ -31,7 +31,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, Strict
 
 from camtrack.params import Params, Weights
 from camtrack.plan import INTERPOLATIONS, PLAN_SCHEMA, STATUSES, PlanStats
-from camtrack.planner import PLANNERS
+from camtrack.planner import DEFAULT_PLANNER, PLANNERS
 from camtrack.scene.model import BLOCKS, SCENE_SCHEMA
 from camtrack.tracking import LEGALITY_MODES
 
@@ -150,26 +150,29 @@ PARAM_FIELDS: dict[str, tuple[str | None, str, dict[str, Any]]] = {
                     "trades speed for viewing quality).", {}),
     "smoothing": (None, "Run the smoothing pass on a complete (ok) path.", {}),
     "legality": (None, "How BFP evaluates legality: auto (= on_the_fly), on_the_fly or table; both give the same "
-                       "plan. The optimal planner always tabulates.", {}),
+                       "plan. The optimal and beam planners always tabulate.", {}),
     "max_steps": ("steps", "Largest number of time steps of a tour; a longer guide path is refused.",
                   {"ge": 2, "le": 1_000_000}),
 }
 #: Per :class:`~camtrack.params.Weights` field: its description (weights have no unit).
 WEIGHT_FIELDS: dict[str, str] = {
-    "time": "Weight of f1, the time to go. It orders the search only (not part of a plan's cost); with queue "
-            "two_level it cannot change the order.",
+    "time": "Weight of f1, the time to go. It orders BFP's search only (not part of a plan's cost); with queue "
+            "two_level it cannot change the order, and the beam and optimal planners minimise the cost without it.",
     "direction": "Weight of f2: the tracking direction's distance from phi0.",
     "distance": "Weight of f3: the view distance's distance from l0.",
     "movement": "Weight of f4: the camera's world-frame movement per step.",
 }
+#: PlanStats fields added after the first plan documents: optional, absent reads as the default.
+OPTIONAL_STATS = frozenset({"beam_widenings"})
 #: Per :class:`~camtrack.plan.PlanStats` field: (unit or None, description).
 STATS_FIELDS: dict[str, tuple[str | None, str]] = {
     "planning_ms": ("ms", "Wall-clock time of the whole planning run (a replan: of the whole replan)."),
     "guide_ms": ("ms", "Planning the guide's path."),
     "tracking_ms": ("ms", "The camera's tracking search."),
     "postprocess_ms": ("ms", "Smoothing and the view-angle pass."),
-    "expanded": (None, "Search nodes expanded (BFP) or reached (optimal planner)."),
-    "generated": (None, "Search nodes generated (BFP) or transitions evaluated (optimal planner)."),
+    "expanded": (None, "Search nodes expanded (BFP) or reached (optimal planner; beam: both, every run summed)."),
+    "generated": (None, "Search nodes generated (BFP) or transitions evaluated (optimal planner; beam: both, "
+                        "every run summed)."),
     "cost": (None, "The plan's cost: the sum over samples 1..N-1 of w_direction*f2 + w_distance*f3 + "
                    "w_movement*f4, on the samples as written."),
     "camera_path_length": ("scene units", "Sum of the camera's displacements between consecutive samples."),
@@ -177,6 +180,8 @@ STATS_FIELDS: dict[str, tuple[str | None, str]] = {
     "legality": (None, "The legality evaluation the search used: on_the_fly or table."),
     "legality_evaluated": (None, "Configurations whose legality was evaluated."),
     "smoothed_segments": (None, "Stretches of the path the smoothing pass replaced by straight segments."),
+    "beam_widenings": (None, "How often the beam planner widened its band for want of a path (0: the first band "
+                             "had one; 2: the full optimal DP ran). 0 for the other planners."),
 }
 _CHOICES = {"queue": ("two_level", "single"), "legality": ("auto", "on_the_fly", "table")}
 
@@ -337,7 +342,9 @@ class PlanRequestDocument(_Strict):
     params: ParamsOverrides | None = doc_field(  # type: ignore[valid-type]
         "Planning parameters, over the scene tour's overrides.", None)
     planner: Literal[PLANNERS] = doc_field(  # type: ignore[valid-type]
-        "bfp (best-first, the paper's) or optimal (dynamic programming).", "bfp")
+        "beam (the default: the optimal planner's dynamic programme in a band around BFP's path and phi0, "
+        "near-optimal and faster), bfp (best-first, the paper's) or optimal (dynamic programming over the "
+        "whole grid).", DEFAULT_PLANNER)
     start: StartDocument | None = doc_field(
         "The camera's first configuration. Omitted: any legal one (BFP tries the cheapest first).", None)
 
@@ -388,7 +395,10 @@ def _stats_model() -> type[BaseModel]:
             typ: Any = Literal[LEGALITY_USED]  # type: ignore[valid-type]
         else:
             typ = {float: NonNegative, int: Count, str: StrictStr}[hints[f.name]]
-        spec[f.name] = (typ, doc_field(text, unit=unit))
+        if f.name in OPTIONAL_STATS:  # newer than the first plan documents: absent reads as the default
+            spec[f.name] = (typ, doc_field(text, f.default, unit=unit))
+        else:
+            spec[f.name] = (typ, doc_field(text, unit=unit))
     return create_model("PlanStatsDocument", __base__=_Open, __doc__="Figures of the planning run.", **spec)
 
 

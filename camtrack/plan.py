@@ -39,6 +39,7 @@ class PlanStats:
     legality: str = "on_the_fly"
     legality_evaluated: int = 0
     smoothed_segments: int = 0
+    beam_widenings: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -51,7 +52,7 @@ class Plan:
     Attributes
     ----------
     status : {"ok", "infeasible", "timeout", "cancelled"}
-    planner : {"bfp", "optimal"}
+    planner : {"beam", "bfp", "optimal"}
     scene_name, scene_sha256 : str
     waypoints : ndarray, shape (k, 2)
     weights : Weights

@@ -1,8 +1,8 @@
 """Plan a whole tour: the guide's path, then the camera's tracking motion, then post-processing.
 
 This is the paper's pipeline (sections 3-4): a path planning module for the target, a
-motion tracking module for the camera (BFP, or the optimal dynamic-programming planner it
-is measured against), smoothing, and the view-angle pass.
+motion tracking module for the camera (the beam planner by default, BFP, or the optimal
+dynamic-programming planner both are measured against), smoothing, and the view-angle pass.
 """
 
 from __future__ import annotations
@@ -24,15 +24,18 @@ from camtrack.tracking import (
     SearchResult,
     TargetTrajectory,
     TrackingProblem,
+    beam_search,
     best_first_search,
     optimal_search,
     smooth_path,
     view_angles,
 )
 
-__all__ = ["PLANNERS", "guide_stopped", "legality_mode", "plan_tour", "track", "warm_up"]
+__all__ = ["DEFAULT_PLANNER", "PLANNERS", "guide_stopped", "legality_mode", "plan_tour", "track", "warm_up"]
 
-PLANNERS = ("bfp", "optimal")
+#: The tracking planners; the first is the default.
+PLANNERS = ("beam", "bfp", "optimal")
+DEFAULT_PLANNER = PLANNERS[0]
 
 
 def guide_stopped(status: str, time_index: int, t: float) -> SearchFailure:
@@ -46,20 +49,25 @@ def legality_mode(params: Params, planner: str) -> str:
     """How legality is evaluated for ``planner``: ``params.legality``, with ``"auto"`` resolved.
 
     The optimal planner visits every reachable node, so it always works from slice
-    tables. BFP touches a thin tube of the space: on the fly (the compiled kernels) is
+    tables, and so does the beam planner (tabulating only its band). BFP touches a thin
+    tube of the space: on the fly (the compiled kernels) is
     faster there (measured: ~10 ms against ~150 ms tabulating fig. 4's 515 slices).
     """
-    if planner == "optimal":
+    if planner in ("optimal", "beam"):
         return "table"
     return "on_the_fly" if params.legality == "auto" else params.legality
 
 
 def _search(problem: TrackingProblem, planner: str, start: tuple[float, float] | None, deadline: Termination,
-            progress: Callable[[float], None] | None) -> SearchResult:
+            progress: Callable[[float], None] | None) -> tuple[SearchResult, int]:
+    """The search result and how often the beam planner widened its band (0 for the others)."""
     if planner == "bfp":
         return best_first_search(problem, start=start, queue=problem.params.queue, deadline=deadline,
-                                 progress=progress)
-    return optimal_search(problem, start=start, deadline=deadline, progress=progress)
+                                 progress=progress), 0
+    if planner == "beam":
+        out = beam_search(problem, start=start, deadline=deadline, progress=progress)
+        return out.result, out.widened
+    return optimal_search(problem, start=start, deadline=deadline, progress=progress), 0
 
 
 def track(
@@ -68,7 +76,7 @@ def track(
     *,
     weights: Weights,
     params: Params,
-    planner: str = "bfp",
+    planner: str = DEFAULT_PLANNER,
     start: tuple[float, float] | None = None,
     initial_heading: float | None = None,
     deadline: float | Termination | None = None,
@@ -90,7 +98,7 @@ def track(
     t0 = time.perf_counter()
     mode = legality_mode(params, planner)
     problem = TrackingProblem.build(scene, trajectory, params, weights, legality=mode)
-    res = _search(problem, planner, start, Termination.of(deadline), progress)
+    res, widened = _search(problem, planner, start, Termination.of(deadline), progress)
     t1 = time.perf_counter()
     phi, l = res.phi, res.l
     replaced = 0
@@ -117,6 +125,7 @@ def track(
         legality=mode,
         legality_evaluated=problem.validity.counts.evaluated,
         smoothed_segments=replaced,
+        beam_widenings=widened,
     )
     return res, camera, stats
 
@@ -127,7 +136,7 @@ def plan_tour(
     waypoints: np.ndarray | None = None,
     weights: Weights | None = None,
     params: Params | None = None,
-    planner: str = "bfp",
+    planner: str = DEFAULT_PLANNER,
     start: tuple[float, float] | None = None,
     deadline: float | Termination | None = None,
     progress: Callable[[float], None] | None = None,
@@ -141,7 +150,9 @@ def plan_tour(
         Defaults to the scene's tour.
     weights, params : optional
         Defaults reproduce the paper's setting.
-    planner : {"bfp", "optimal"}
+    planner : {"beam", "bfp", "optimal"}
+        ``beam`` (default): near-optimal and fast; ``bfp``: the paper's best-first
+        planner; ``optimal``: the exact optimum over the grid.
     start : (phi, l), optional
         The camera's initial relative configuration (radians, units).
     deadline : float or Termination, optional

@@ -12,7 +12,7 @@ import numpy as np
 from camtrack.errors import RequestError, prefixed
 from camtrack.params import Params, ParamsError, Weights
 from camtrack.plan import Plan
-from camtrack.planner import PLANNERS, plan_tour
+from camtrack.planner import DEFAULT_PLANNER, PLANNERS, plan_tour
 from camtrack.scene import Scene, SceneError
 from camtrack.scene.waypoints import check_waypoints, parse_waypoints
 
@@ -31,7 +31,7 @@ class PlanRequest:
         None plans the scene's default tour.
     weights : Weights
     params : Params
-    planner : {"bfp", "optimal"}
+    planner : {"beam", "bfp", "optimal"}
     start : (phi, l) or None
         Radians and units.
     """
@@ -83,7 +83,7 @@ class PlanRequest:
             params = Params.from_dict({**base, **(raw_params or {})})
         except ParamsError as e:
             raise RequestError(e.where, e.message) from None
-        planner = doc.get("planner", "bfp")
+        planner = doc.get("planner", DEFAULT_PLANNER)
         if planner not in PLANNERS:
             raise RequestError("planner", f"unknown planner {planner!r}; use one of {', '.join(PLANNERS)}")
         wps = None

@@ -74,7 +74,7 @@ function snapshot() { return { waypoints: map.waypoints, values: params.snapshot
 function restore(snap) {
   map.setWaypoints(snap.waypoints || [], -1);
   params.apply(snap.values || {});
-  const radio = document.querySelector(`input[name=planner][value="${snap.planner || "bfp"}"]`);
+  const radio = document.querySelector(`input[name=planner][value="${snap.planner || "beam"}"]`);
   if (radio) radio.checked = true;
   params.setPlanner(planner());
   loadForbidden();
@@ -108,7 +108,7 @@ function inputsChanged({ coalesce = null, record = true, key = null } = {}) {
   S.pending = true;
   markStale("Planning…");
   clearTimeout(timer);
-  timer = setTimeout(() => planNow(), planner() === "optimal" ? 120 : 30);
+  timer = setTimeout(() => planNow(), planner() === "bfp" ? 30 : 120);
 }
 
 function planNow({ draft = true } = {}) {
@@ -246,7 +246,7 @@ async function selectScene(id, { waypoints = null, values = null, planner: pl = 
   pip.setScene(S.scene);
   params.build(df.body);
   if (values) params.apply(values);
-  const radio = document.querySelector(`input[name=planner][value="${pl || "bfp"}"]`);
+  const radio = document.querySelector(`input[name=planner][value="${pl || "beam"}"]`);
   if (radio) radio.checked = true;
   params.setPlanner(planner());
   map.setWaypoints(waypoints || S.scene.tour?.waypoints || [], -1);

@@ -22,6 +22,7 @@ const label = (k) => LABELS[k] || k.replace(/_deg$/, "").replace(/_/g, " ").repl
 /** Whether the time weight changes anything, and why not. */
 export function timeWeightRule(planner, queue) {
   if (planner === "optimal") return { active: false, why: "inactive: the optimal planner minimises the cost without it" };
+  if (planner === "beam") return { active: false, why: "inactive: the beam planner minimises the cost without it (f1 is the same for every complete path)" };
   if (queue !== "single") return { active: false, why: "inactive with BFP queue two_level (it orders by depth first); set Search › BFP queue to single" };
   return { active: true, why: "trades depth against the viewing terms (BFP, queue single)" };
 }
@@ -30,7 +31,7 @@ export class ParamPanel {
   /** containers: {camera, view, guide, search, weights} elements; onChange(key, {final}) */
   constructor(root, weightsRoot, onChange) {
     this.root = root; this.weightsRoot = weightsRoot; this.onChange = onChange;
-    this.specs = []; this.defaults = {}; this.values = {}; this.rows = {}; this.planner = "bfp";
+    this.specs = []; this.defaults = {}; this.values = {}; this.rows = {}; this.planner = "beam";
     this.disabled = false;
   }
 

@@ -60,7 +60,7 @@ export class TourPanel {
     if (!doc || typeof doc !== "object" || !doc.scene_id) { this.app.say(`${file.name}: a request with a scene_id is needed`, "bad"); return; }
     this.setCurrent(null);
     await this.app.open({ name: "", scene_id: doc.scene_id, waypoints: doc.waypoints || [], weights: doc.weights || {},
-      params: doc.params || {}, planner: doc.planner || "bfp" });
+      params: doc.params || {}, planner: doc.planner || "beam" });
   }
 
   async refresh() {

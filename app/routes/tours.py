@@ -23,6 +23,7 @@ from app.errors import NotFound, ServiceFieldError
 from app.schemas import Message, ParamsIn, WeightsIn
 from app.tours import NAME_MAX, TOUR_ID_PATTERN, Tour, TourStore, clean_name
 from camtrack.params import Params, Weights
+from camtrack.planner import DEFAULT_PLANNER, PLANNERS
 from camtrack.request import PlanRequest
 from camtrack.scene.waypoints import parse_waypoints
 
@@ -44,7 +45,7 @@ class TourIn(BaseModel):
     waypoints: list[list[float]] = Field(default_factory=list, max_length=1000, description="[[x, y], ...]")
     weights: WeightsIn | None = None
     params: ParamsIn | None = None
-    planner: Literal["bfp", "optimal"] = "bfp"
+    planner: Literal[PLANNERS] = DEFAULT_PLANNER  # type: ignore[valid-type]
 
 
 class TourOut(BaseModel):

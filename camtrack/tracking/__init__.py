@@ -7,12 +7,14 @@ legality, cost, the problem bundle, the planners and post-processing.
   tables (:class:`TableChecker`);
 - :mod:`~camtrack.tracking.cost`: eq. (1);
 - :mod:`~camtrack.tracking.problem`: :class:`TrackingProblem`, all of it built once per plan;
-- :mod:`~camtrack.tracking.bfp` (the paper's best-first planner) and
-  :mod:`~camtrack.tracking.optimal` (the dynamic-programming optimum), both returning a
+- :mod:`~camtrack.tracking.bfp` (the paper's best-first planner),
+  :mod:`~camtrack.tracking.optimal` (the dynamic-programming optimum) and
+  :mod:`~camtrack.tracking.beam` (that DP in a band, the default), all returning a
   :class:`SearchResult` (:mod:`~camtrack.tracking.result`);
 - :mod:`~camtrack.tracking.postprocess`: smoothing and the view-angle pass (section 3).
 """
 
+from camtrack.tracking.beam import BeamOptions, BeamResult, beam_search
 from camtrack.tracking.bfp import QUEUES, best_first_search
 from camtrack.tracking.cost import CostModel
 from camtrack.tracking.optimal import optimal_search
@@ -28,6 +30,8 @@ __all__ = [
     "NEIGHBOUR_OFFSETS",
     "QUEUES",
     "REASONS",
+    "BeamOptions",
+    "BeamResult",
     "CostModel",
     "ExactChecker",
     "MotionChecker",
@@ -40,6 +44,7 @@ __all__ = [
     "TrackingProblem",
     "TrackingSpace",
     "ValidityChecker",
+    "beam_search",
     "best_first_search",
     "failure_message",
     "optimal_search",

@@ -456,6 +456,10 @@ class TableChecker:
         """The slices tabulated in full so far, in order."""
         return [int(k) for k in np.nonzero(self._known.all(axis=1))[0]]
 
+    def columns_known(self) -> int:
+        """How many (slice, direction) columns are tabulated so far."""
+        return int(self._known.sum())
+
     def slice_tables(self, k0: int, k1: int) -> np.ndarray:
         """Reason codes of slices ``k0 .. k1 - 1``, shape (k1 - k0, n_phi * n_l), uint8."""
         if k1 <= k0:
