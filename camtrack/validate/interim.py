@@ -47,6 +47,7 @@ SAMPLE_ONLY_TESTS: frozenset[str] = frozenset({
     "tests/test_api_plans.py::test_create_returns_the_plan_with_its_id",
     "tests/test_api_plans.py::test_replan_keeps_the_prefix_and_validates",
     "tests/test_api_plans.py::test_replan_with_new_waypoints",
+    "tests/test_beam.py::test_beam_plans_validate",
 })
 
 
