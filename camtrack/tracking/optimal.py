@@ -163,7 +163,7 @@ def _start(problem: TrackingProblem, start: tuple[float, float] | None):
         sx, sy = (float(v) for v in space.camera_xy(0, np.array([phi_s]), np.array([l_s]))[0])
         return c_prev, (phi_s, l_s), sx, sy, None
     phi0, l0 = space.slice_configs()
-    codes = checker.compute(0, phi0, l0)
+    codes = checker.codes(0, phi0, l0)  # the compiled kernels (the same codes as compute, as BFP's start)
     legal = np.nonzero(codes == Reason.LEGAL)[0]
     if len(legal) == 0:
         return c_prev, None, 0.0, 0.0, _stopped(space, 0, reason_counts(codes), len(codes))

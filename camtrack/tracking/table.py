@@ -56,6 +56,7 @@ import shapely
 
 from camtrack.geometry import EPS, camera_positions, discs_inside
 from camtrack.kernels.packs import Limits
+from camtrack.kernels.raster import ray_pass
 from camtrack.scene import Scene
 from camtrack.tracking.space import TrackingSpace
 from camtrack.tracking.validity import ExactChecker, Reason
@@ -353,42 +354,24 @@ class SliceLegality:
         return out
 
     def _occlusion(self, ks: np.ndarray, phi_p: np.ndarray, ok: np.ndarray, out: np.ndarray) -> None:
-        """Mark the occluded configurations among ``ok`` of the columns (ks, phi_p) in ``out``."""
+        """Mark the occluded configurations among ``ok`` of the columns (ks, phi_p) in ``out``:
+        the raster pass along each column's axis (compiled, :func:`camtrack.kernels.raster.ray_pass`),
+        then the exact test for what it leaves open."""
         sp = self.space
-        rb = np.nonzero(ok.any(axis=1))[0]  # rays with a configuration left to test
-        txy = sp.trajectory.xy[ks[rb]]  # (R, 2)
-        bear = sp.trajectory.theta[ks[rb]] + np.pi + phi_p[rb]  # (R,)
-        ux, uy = np.cos(bear), np.sin(bear)
-        ax = txy[:, 0, None] + ux[:, None] * self._s  # (R, M)
-        ay = txy[:, 1, None] + uy[:, None] * self._s
-        f = self._vfield[self._vr.cell_index(ax, ay)]
-        m_tot = f.shape[1]
-        notclear = f <= self._thr_clear
-        first_nc = np.where(notclear.any(-1), notclear.argmax(-1), m_tot)  # (R,)
-        deep = f < self._thr_deep
-        first_deep = np.where(deep.any(-1), deep.argmax(-1), m_tot)
-        sure_clear = first_nc[:, None] > self._m_cover[None, :]  # (R, n_l)
-        sure_block = first_deep[:, None] <= self._m_axis[None, :]
-        okr = ok[rb]  # (R, n_l)
-        blk = okr & sure_block
-        br, bj = np.nonzero(blk)
-        out[rb[br], bj] = Reason.OCCLUSION
-        amb = okr & ~sure_block & ~sure_clear
-        if amb.any():
-            ar, aj = np.nonzero(amb)
-            rows = f[ar]  # (A, M)
-            dec_clear = np.all(rows > self._need_tab[aj], axis=1)
-            dec_block = np.any(rows < self._rin_tab[aj], axis=1) & ~dec_clear
-            bi, bj = rb[ar], aj
-            out[bi[dec_block], bj[dec_block]] = Reason.OCCLUSION
-            rest = ~(dec_clear | dec_block)
-            bi, bj = bi[rest], bj[rest]
-            if len(bi):
-                self.exact_tests += len(bi)
-                # the exact codes (the compiled kernels, shapely within DELTA of a boundary)
-                codes = self._exact.codes_many(ks[bi], phi_p[bi], sp.l[bj])
-                occ = codes == Reason.OCCLUSION
-                out[bi[occ], bj[occ]] = Reason.OCCLUSION
+        tr = sp.trajectory
+        vr = self._vr
+        ny, nx = vr.field.shape
+        bear = tr.theta[ks] + np.pi + phi_p
+        open_ = ray_pass(tr.xy[ks, 0], tr.xy[ks, 1], bear, self._s, self._vfield, vr.x0, vr.y0, 1.0 / vr.cell, nx, ny,
+                         self._thr_clear, self._thr_deep, self._m_cover, self._m_axis, self._need_tab, self._rin_tab,
+                         ok, out)
+        bi, bj = np.nonzero(open_)
+        if len(bi):
+            self.exact_tests += len(bi)
+            # the exact codes (the compiled kernels, shapely within DELTA of a boundary)
+            codes = self._exact.codes_many(ks[bi], phi_p[bi], sp.l[bj])
+            occ = codes == Reason.OCCLUSION
+            out[bi[occ], bj[occ]] = Reason.OCCLUSION
 
 
 class TableChecker:

@@ -1,0 +1,122 @@
+"""The slice tables' raster pass along cone axes, compiled (see :mod:`camtrack.tracking.table`).
+
+For every column (slice ``k``, direction ``phi``) the visibility cones of all view distances
+share one axis ray; the clearance raster sampled along it decides most of them at once
+(surely clear, surely blocked), the tapered per-distance bounds some more, and what is left
+goes to the exact test. This is the numpy pass of
+:meth:`camtrack.tracking.table.SliceLegality.ray_codes` written as one loop per column, so a
+column costs one walk along its ray instead of several array passes.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from camtrack.kernels.edges import OCCLUSION
+
+__all__ = ["ray_pass"]
+
+_CLEAR, _BLOCKED, _OPEN = 0, 1, 2
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _verdict(f, first_nc, first_deep, m_cover, m_axis, need, rin):
+    """The raster's verdict on one cone: clear, blocked or open."""
+    if first_deep <= m_axis:
+        return _BLOCKED
+    if first_nc > m_cover:
+        return _CLEAR
+    clear = True
+    for m in range(len(f)):
+        if not f[m] > need[m]:
+            clear = False
+            break
+    if clear:
+        return _CLEAR
+    for m in range(len(f)):
+        if f[m] < rin[m]:
+            return _BLOCKED
+    return _OPEN
+
+
+@nb.njit(cache=True, nogil=True)
+def ray_pass(tx, ty, bear, s, field, x0, y0, inv, nx, ny, thr_clear, thr_deep, m_cover, m_axis, need, rin, ok, out):
+    """Occlusion verdicts of the raster for columns of cones along their axes.
+
+    Parameters
+    ----------
+    tx, ty, bear : ndarray, shape (P,)
+        Target position and world bearing ``theta + pi + phi`` of each column's axis.
+    s : ndarray, shape (M,)
+        Sample distances along the axis.
+    field : ndarray, shape (ny * nx,)
+        The view raster's clipped signed distances, flattened; ``x0, y0, inv = 1 / cell``.
+    thr_clear, thr_deep : float
+        A sample is surely clear at the ray radius above ``thr_clear``, surely inside an
+        obstacle below ``thr_deep``.
+    m_cover, m_axis : ndarray of int64, shape (n_l,)
+        Last sample covering a cone of each view distance, last sample on its axis.
+    need, rin : ndarray, shape (n_l, M)
+        Tapered bounds: clear iff ``field > need`` at every sample, blocked iff
+        ``field < rin`` at some sample.
+    ok : ndarray of bool, shape (P, n_l)
+        Configurations still to decide (in bounds, no collision).
+    out : ndarray of uint8, shape (P, n_l)
+        Receives ``OCCLUSION`` where the raster decides "blocked".
+
+    Returns
+    -------
+    ndarray of bool, shape (P, n_l)
+        The configurations left open (for the exact test). Occlusion is monotone in the
+        view distance along a column (a cone with a farther apex contains the nearer one:
+        both share the base), so an open cone farther than a blocked one is blocked and
+        one nearer than a clear one is clear, without a test.
+    """
+    P, n_l = ok.shape
+    M = len(s)
+    open_ = np.zeros((P, n_l), dtype=np.bool_)
+    f = np.empty(M)
+    verdict = np.empty(n_l, dtype=np.int64)
+    for p in range(P):
+        anyok = False
+        for j in range(n_l):
+            if ok[p, j]:
+                anyok = True
+                break
+        if not anyok:
+            continue
+        ux, uy = math.cos(bear[p]), math.sin(bear[p])
+        first_nc, first_deep = M, M
+        for m in range(M):
+            ix = int((tx[p] + ux * s[m] - x0) * inv)
+            iy = int((ty[p] + uy * s[m] - y0) * inv)
+            ix = min(max(ix, 0), nx - 1)
+            iy = min(max(iy, 0), ny - 1)
+            v = field[iy * nx + ix]
+            f[m] = v
+            if first_nc == M and v <= thr_clear:
+                first_nc = m
+            if first_deep == M and v < thr_deep:
+                first_deep = m
+        # verdicts of every view distance (also those already out: they still bound the others)
+        lo_block, hi_clear = n_l, -1
+        for j in range(n_l):
+            v = _verdict(f, first_nc, first_deep, m_cover[j], m_axis[j], need[j], rin[j])
+            verdict[j] = v
+            if v == _BLOCKED and j < lo_block:
+                lo_block = j
+            if v == _CLEAR:
+                hi_clear = j
+        # monotone in l: a cone contains the cones of nearer apexes on its axis (same base)
+        for j in range(n_l):
+            if not ok[p, j]:
+                continue
+            v = verdict[j]
+            if v == _BLOCKED or (v == _OPEN and j > lo_block):
+                out[p, j] = OCCLUSION
+            elif v == _OPEN and j >= hi_clear:
+                open_[p, j] = True
+    return open_
