@@ -27,7 +27,7 @@ import shapely
 from camtrack.kernels.packs import camera_xy
 
 __all__ = ["AMBIGUOUS", "BOUNDS", "COLLISION", "DELTA", "LEGAL", "N_REASONS", "OCCLUSION", "REASON_NAMES", "SPEED",
-           "EdgeGrid", "classify", "classify_one", "clear_grid", "edges_in_box", "min_dist", "near_cells",
+           "EdgeGrid", "classify", "classify_one", "cone_code", "clear_grid", "edges_in_box", "min_dist", "near_cells",
            "orient", "point_segment", "segment_segment"]
 
 #: Reason codes, in the order the checks run: the first failing check names a rejection.
@@ -307,6 +307,14 @@ def _occlusion(cx, cy, tx, ty, width, v, v_local, n_local, tri_x, tri_y):
     if ins == 1:
         return OCCLUSION
     return LEGAL
+
+
+@nb.njit(cache=True)
+def cone_code(cx, cy, tx, ty, width, v, v_local, n_local, tri_x, tri_y):
+    """OCCLUSION, LEGAL or AMBIGUOUS: one visibility cone (apex (cx, cy), base of ``width``
+    centred on (tx, ty)) against the view-blocking edges ``v_local[:n_local]`` of ``v``;
+    what :func:`classify_one` decides for a camera in bounds and clear of collision."""
+    return _occlusion(cx, cy, tx, ty, width, v, v_local, n_local, tri_x, tri_y)
 
 
 @nb.njit(cache=True)

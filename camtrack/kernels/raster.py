@@ -15,9 +15,10 @@ import math
 import numba as nb
 import numpy as np
 
-from camtrack.kernels.edges import OCCLUSION
+from camtrack.kernels.edges import LEGAL, OCCLUSION, cone_code
+from camtrack.kernels.packs import camera_xy
 
-__all__ = ["ray_pass"]
+__all__ = ["bisect_cones", "ray_pass"]
 
 _CLEAR, _BLOCKED, _OPEN = 0, 1, 2
 
@@ -30,20 +31,20 @@ def _verdict(f, first_nc, first_deep, m_cover, m_axis, need, rin):
     if first_nc > m_cover:
         return _CLEAR
     clear = True
-    for m in range(len(f)):
+    for m in range(min(m_cover + 1, len(f))):  # need is -inf beyond the covering samples
         if not f[m] > need[m]:
             clear = False
             break
     if clear:
         return _CLEAR
-    for m in range(len(f)):
+    for m in range(min(m_axis + 1, len(f))):  # rin is -inf beyond the axis samples
         if f[m] < rin[m]:
             return _BLOCKED
     return _OPEN
 
 
 @nb.njit(cache=True, nogil=True)
-def ray_pass(tx, ty, bear, s, field, x0, y0, inv, nx, ny, thr_clear, thr_deep, m_cover, m_axis, need, rin, ok, out):
+def ray_pass(tx, ty, bear, s, field, grid, thr, m_cover, m_axis, need, rin, ok, out):
     """Occlusion verdicts of the raster for columns of cones along their axes.
 
     Parameters
@@ -53,8 +54,10 @@ def ray_pass(tx, ty, bear, s, field, x0, y0, inv, nx, ny, thr_clear, thr_deep, m
     s : ndarray, shape (M,)
         Sample distances along the axis.
     field : ndarray, shape (ny * nx,)
-        The view raster's clipped signed distances, flattened; ``x0, y0, inv = 1 / cell``.
-    thr_clear, thr_deep : float
+        The view raster's clipped signed distances, flattened.
+    grid : tuple (x0, y0, inv, nx, ny)
+        The raster's lower-left corner, ``1 / cell`` and its columns and rows.
+    thr : tuple (thr_clear, thr_deep)
         A sample is surely clear at the ray radius above ``thr_clear``, surely inside an
         obstacle below ``thr_deep``.
     m_cover, m_axis : ndarray of int64, shape (n_l,)
@@ -75,6 +78,8 @@ def ray_pass(tx, ty, bear, s, field, x0, y0, inv, nx, ny, thr_clear, thr_deep, m
         both share the base), so an open cone farther than a blocked one is blocked and
         one nearer than a clear one is clear, without a test.
     """
+    x0, y0, inv, nx, ny = grid
+    thr_clear, thr_deep = thr
     P, n_l = ok.shape
     M = len(s)
     open_ = np.zeros((P, n_l), dtype=np.bool_)
@@ -101,9 +106,12 @@ def ray_pass(tx, ty, bear, s, field, x0, y0, inv, nx, ny, thr_clear, thr_deep, m
                 first_nc = m
             if first_deep == M and v < thr_deep:
                 first_deep = m
-        # verdicts of every view distance (also those already out: they still bound the others)
+        # the raster's verdicts on the cones still to decide
         lo_block, hi_clear = n_l, -1
         for j in range(n_l):
+            if not ok[p, j]:
+                verdict[j] = _OPEN
+                continue
             v = _verdict(f, first_nc, first_deep, m_cover[j], m_axis[j], need[j], rin[j])
             verdict[j] = v
             if v == _BLOCKED and j < lo_block:
@@ -120,3 +128,87 @@ def ray_pass(tx, ty, bear, s, field, x0, y0, inv, nx, ny, thr_clear, thr_deep, m
             elif v == _OPEN and j >= hi_clear:
                 open_[p, j] = True
     return open_
+
+
+@nb.njit(cache=True, nogil=True)
+def bisect_cones(open_, ok, out, tx, ty, theta, phi, l, width, v, kidx, offs, items, n_tested):
+    """Decide the cones the raster left open, with few exact tests: a bisection per column.
+
+    Occlusion is monotone in the view distance along a column, so the exact test
+    (:func:`camtrack.kernels.edges.cone_code`) of the middle open cone decides every open
+    cone farther (if it is occluded) or nearer (if it is clear); cones the raster decided
+    bound the search from the start.
+
+    Parameters
+    ----------
+    open_, ok : ndarray of bool, shape (P, n_l)
+        Cones left open by :func:`ray_pass`; configurations in bounds and clear of collision.
+    out : ndarray of uint8, shape (P, n_l)
+        Codes so far; receives ``OCCLUSION`` for the occluded open cones.
+    tx, ty, theta, phi : ndarray, shape (P,)
+        Each column's target pose and tracking direction.
+    l : ndarray, shape (n_l,)
+    width : float
+        The must-see width.
+    v : EdgeGrid
+        The view-blocking edges; column ``p`` tests ``items[offs[q]:offs[q + 1]]`` of them,
+        ``q = kidx[p]`` (the edges near its slice's target).
+    n_tested : ndarray of int64, shape (1,)
+        Accumulates the exact tests made.
+
+    Returns
+    -------
+    ndarray of bool, shape (P, n_l)
+        The cones the exact kernel left ambiguous (within ``DELTA`` of a decision): for shapely.
+    """
+    P, n_l = ok.shape
+    amb = np.zeros((P, n_l), dtype=np.bool_)
+    tested = np.zeros(n_l, dtype=np.bool_)
+    tri_x = np.empty(3)
+    tri_y = np.empty(3)
+    for p in range(P):
+        has = False
+        for j in range(n_l):
+            if open_[p, j]:
+                has = True
+                break
+        if not has:
+            continue
+        lo_block, hi_clear = n_l, -1
+        for j in range(n_l):
+            tested[j] = False
+            if ok[p, j] and not open_[p, j]:
+                if out[p, j] == OCCLUSION:
+                    lo_block = min(lo_block, j)
+                else:
+                    hi_clear = j
+        loc = items[offs[kidx[p]]:offs[kidx[p] + 1]]
+        while True:
+            n_c = 0
+            for j in range(hi_clear + 1, lo_block):
+                if open_[p, j] and not tested[j]:
+                    n_c += 1
+            if n_c == 0:
+                break
+            mid = n_c // 2
+            pick = -1
+            for j in range(hi_clear + 1, lo_block):
+                if open_[p, j] and not tested[j]:
+                    if mid == 0:
+                        pick = j
+                        break
+                    mid -= 1
+            tested[pick] = True
+            n_tested[0] += 1
+            cx, cy = camera_xy(tx[p], ty[p], theta[p], phi[p], l[pick])
+            code = cone_code(cx, cy, tx[p], ty[p], width, v, loc, len(loc), tri_x, tri_y)
+            if code == OCCLUSION:
+                lo_block = pick
+            elif code == LEGAL:
+                hi_clear = pick
+            else:
+                amb[p, pick] = True
+        for j in range(n_l):
+            if open_[p, j] and not amb[p, j] and j >= lo_block:
+                out[p, j] = OCCLUSION
+    return amb

@@ -56,7 +56,7 @@ import shapely
 
 from camtrack.geometry import EPS, camera_positions, discs_inside
 from camtrack.kernels.packs import Limits
-from camtrack.kernels.raster import ray_pass
+from camtrack.kernels.raster import bisect_cones, ray_pass
 from camtrack.scene import Scene
 from camtrack.tracking.space import TrackingSpace
 from camtrack.tracking.validity import ExactChecker, Reason
@@ -362,14 +362,28 @@ class SliceLegality:
         vr = self._vr
         ny, nx = vr.field.shape
         bear = tr.theta[ks] + np.pi + phi_p
-        open_ = ray_pass(tr.xy[ks, 0], tr.xy[ks, 1], bear, self._s, self._vfield, vr.x0, vr.y0, 1.0 / vr.cell, nx, ny,
-                         self._thr_clear, self._thr_deep, self._m_cover, self._m_axis, self._need_tab, self._rin_tab,
-                         ok, out)
-        bi, bj = np.nonzero(open_)
+        open_ = ray_pass(tr.xy[ks, 0], tr.xy[ks, 1], bear, self._s, self._vfield,
+                         (float(vr.x0), float(vr.y0), 1.0 / vr.cell, int(nx), int(ny)),
+                         (float(self._thr_clear), float(self._thr_deep)), self._m_cover, self._m_axis, self._need_tab,
+                         self._rin_tab, ok, out)
+        if not open_.any():
+            return
+        # the exact test (the compiled kernel) by bisection along each column, shapely where
+        # it is within DELTA of a decision
+        uk, kidx = np.unique(ks, return_inverse=True)
+        near = [self._exact.view_edges_near(k) for k in uk]
+        offs = np.zeros(len(uk) + 1, dtype=np.int64)
+        offs[1:] = np.cumsum([len(a) for a in near])
+        items = np.concatenate(near).astype(np.int64)
+        n_tested = np.zeros(1, dtype=np.int64)
+        amb = bisect_cones(open_, ok, out, tr.xy[ks, 0], tr.xy[ks, 1], tr.theta[ks], phi_p, sp.l, self._width,
+                           self._exact.view_grid, kidx.astype(np.int64), offs, items, n_tested)
+        self.exact_tests += int(n_tested[0])
+        bi, bj = np.nonzero(amb)
         if len(bi):
-            self.exact_tests += len(bi)
-            # the exact codes (the compiled kernels, shapely within DELTA of a boundary)
-            codes = self._exact.codes_many(ks[bi], phi_p[bi], sp.l[bj])
+            self._exact.counts.ambiguous += len(bi)
+            codes = self._exact.compute(ks[bi], phi_p[bi], sp.l[bj])
+            self._exact.counts.evaluated -= len(bi)
             occ = codes == Reason.OCCLUSION
             out[bi[occ], bj[occ]] = Reason.OCCLUSION
 

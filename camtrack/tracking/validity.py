@@ -193,6 +193,10 @@ class ExactChecker:
         c = (lo + hi) / 2
         return self.view_grid.near(float(c[0]), float(c[1]), self._reach + float(np.hypot(*(hi - lo))) / 2)
 
+    def view_edges_near(self, k: int) -> np.ndarray:
+        """Indices of the view-blocking edges a cone at slice ``k`` can meet (cached)."""
+        return self._view_local(int(k))
+
     def codes(self, k: int | np.ndarray, phi: np.ndarray, l: np.ndarray) -> np.ndarray:
         """The same codes as :meth:`compute`, decided by the compiled kernels.
 
