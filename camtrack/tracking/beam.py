@@ -230,7 +230,10 @@ def _refine(problem: TrackingProblem, table: TableChecker, res: SearchResult, re
     space = problem.space
     best, best_cost = res, _cost(problem, res)
     runs = expanded = generated = 0
+    band = band_columns(space, refs, half)
     for _ in range(opts.refine_rounds):
+        if not _touches_edge(space, band, best.phi):
+            break  # the band constrained the path nowhere
         band = band_columns(space, [*refs, best.phi], half)
         nxt = optimal_search(replace(problem, validity=_BandView(table, band)), start=start, deadline=stop,
                              progress=progress)
@@ -245,6 +248,18 @@ def _refine(problem: TrackingProblem, table: TableChecker, res: SearchResult, re
         if not improved:
             break
     return best, (runs, expanded, generated)
+
+
+def _touches_edge(space: TrackingSpace, band: np.ndarray, phi: np.ndarray) -> bool:
+    """Whether the path runs along the band's edge somewhere: a grid direction next to its
+    own at some slice (after the first) is out of the band but within the range."""
+    i, _ = np.divmod(np.rint((np.asarray(phi) - space.phi[0]) / space.params.dphi).astype(np.int64), 1)
+    i = np.clip(i, 0, space.n_phi - 1)[1:]
+    ks = np.arange(1, len(phi))
+    lo, hi = i - 1, i + 1
+    out_lo = (lo >= 0) & ~band[ks, np.maximum(lo, 0)]
+    out_hi = (hi < space.n_phi) & ~band[ks, np.minimum(hi, space.n_phi - 1)]
+    return bool(np.any(out_lo | out_hi))
 
 
 def _cost(problem: TrackingProblem, res: SearchResult) -> float:
