@@ -1,12 +1,12 @@
-"""``make bench``: BFP and the optimal planner against the paper's reported times (issue 3).
+"""``make bench``: BFP, the beam planner and the optimal planner against the paper's reported times (issue 3).
 
 Cases: the paper's setting (bundled paper-fig3 / paper-fig4, weighting cases (b) distance,
 (c) direction, (d) movement = 100, time = 1000); scaling in tour length (250..8,000 steps,
 a looping tour on a larger synthetic workspace), in the guide's workspace grid (128..1,024
 on paper-fig4) and in obstacle count (10..1,000 random small obstacles). Per case and
 planner: planning time min / median / max over repeated runs, guide time, tracking time,
-expanded nodes, cost, BFP's gap to the optimal cost, the paper's seconds where it reports
-them. Writes benchmarks/results/bench.json and benchmarks/results/scaling.png, prints a
+expanded nodes, cost, BFP's and beam's gaps to the optimal cost, the paper's seconds where it
+reports them; and every bundled scene's own tour under the three weightings. Writes benchmarks/results/bench.json and benchmarks/results/scaling.png, prints a
 table per series on stdout and a progress line per case on stderr. Peak RSS of the
 8,000-step case is measured in a fresh subprocess.
 
@@ -88,9 +88,14 @@ def _seg_dist(p, a, b) -> float:
     return float(np.hypot(*(p - a - t * ab)))
 
 
+PLANNERS = ("bfp", "beam", "optimal")
+
+
 def run_case(name, scene, wps, params, weights, repeats, paper=None) -> dict:
+    """Plan one case ``repeats`` times with every planner: times (min / median / max), cost,
+    and BFP's and beam's gaps to the optimal cost."""
     row = {"case": name, "steps": None, "paper_s": paper}
-    for planner in ("bfp", "optimal"):
+    for planner in PLANNERS:
         plan_tour(scene, waypoints=wps, weights=weights, params=params, planner=planner)  # warm caches
         times, trk, post, guide = [], [], [], []
         for _ in range(repeats):
@@ -104,31 +109,58 @@ def run_case(name, scene, wps, params, weights, repeats, paper=None) -> dict:
         row[planner] = {"status": plan.status, "ms_min": min(times), "ms_median": statistics.median(times),
                         "ms_max": max(times), "tracking_ms_median": statistics.median(trk),
                         "postprocess_ms_median": statistics.median(post), "guide_ms_median": statistics.median(guide),
-                        "expanded": s.expanded, "generated": s.generated, "cost": s.cost, "legality": s.legality}
-    b, o = row["bfp"]["cost"], row["optimal"]["cost"]
-    both = row["bfp"]["status"] == row["optimal"]["status"] == "ok"
-    row["bfp_gap"] = ((b - o) / o if o > 0 else 0.0) if both else None
-    gap = f"{100 * row['bfp_gap']:6.2f}%" if both else f"n/a ({row['bfp']['status']}/{row['optimal']['status']})"
-    log(f"[bench] {name:28s} {row['steps']:5d} steps  bfp {row['bfp']['ms_median']:8.1f} ms  "
-        f"optimal {row['optimal']['ms_median']:8.1f} ms  gap {gap}")
+                        "expanded": s.expanded, "generated": s.generated, "cost": s.cost, "legality": s.legality,
+                        "beam_widenings": s.beam_widenings}
+    o = row["optimal"]
+    for planner in ("bfp", "beam"):
+        r = row[planner]
+        both = r["status"] == o["status"] == "ok"
+        row[f"{planner}_gap"] = (((r["cost"] - o["cost"]) / o["cost"] if o["cost"] > 0 else
+                                  (0.0 if r["cost"] <= 1e-9 else float("inf"))) if both else None)
+    log(f"[bench] {name:28s} {row['steps']:5d} steps  " + "  ".join(
+        f"{pl} {row[pl]['ms_median']:7.1f} ms" for pl in PLANNERS) + f"  gaps bfp {_gap(row['bfp_gap'])} "
+        f"beam {_gap(row['beam_gap'])}")
     return row
 
 
+def _gap(g) -> str:
+    return "n/a" if g is None else ("inf" if g == float("inf") else f"{100 * g:+.1f}%")
+
+
 def table(title: str, rows: list[dict]) -> str:
-    head = (f"{'case':28s} {'steps':>5s} | {'BFP ms min/med/max':>22s} {'track':>7s} {'exp':>6s} {'cost':>10s} | "
-            f"{'OPT ms min/med/max':>22s} {'track':>7s} {'exp':>7s} {'cost':>10s} | {'gap':>7s} {'paper s':>7s}")
+    """One line per case: per planner ms min/median/max and cost, and the gaps to optimal."""
+    head = (f"{'case':28s} {'steps':>5s} | " + " | ".join(f"{pl.upper() + ' ms min/med/max':>22s} {'cost':>9s}"
+                                                          for pl in PLANNERS)
+            + f" | {'bfp gap':>8s} {'beam gap':>8s} {'paper s':>7s}")
     lines = [f"\n== {title}", head, "-" * len(head)]
     for r in rows:
-        b, o = r["bfp"], r["optimal"]
-        gap = f"{100 * r['bfp_gap']:6.2f}%" if r["bfp_gap"] is not None else o["status"][:7]
-        lines.append(
-            f"{r['case']:28s} {r['steps']:5d} | {b['ms_min']:6.1f}/{b['ms_median']:7.1f}/{b['ms_max']:7.1f} "
-            f"{b['tracking_ms_median']:7.1f} {b['expanded']:6d} {b['cost']:10.1f} | "
-            f"{o['ms_min']:6.1f}/{o['ms_median']:7.1f}/{o['ms_max']:7.1f} {o['tracking_ms_median']:7.1f} "
-            f"{o['expanded']:7d} {o['cost']:10.1f} | "
-            f"{gap:>7s} "
-            f"{r['paper_s'] if r['paper_s'] is not None else '':>7}")
+        cells = []
+        for pl in PLANNERS:
+            x = r[pl]
+            cost = f"{x['cost']:9.1f}" if x["status"] == "ok" else f"{x['status'][:9]:>9s}"
+            cells.append(f"{x['ms_min']:6.1f}/{x['ms_median']:7.1f}/{x['ms_max']:7.1f} {cost}")
+        lines.append(f"{r['case']:28s} {r['steps']:5d} | " + " | ".join(cells)
+                     + f" | {_gap(r['bfp_gap']):>8s} {_gap(r['beam_gap']):>8s} "
+                     f"{r['paper_s'] if r['paper_s'] is not None else '':>7}")
     return "\n".join(lines)
+
+
+def bundled_rows(repeats: int) -> list[dict]:
+    """Every bundled scene's own tour and parameters under the paper's three weightings
+    (a scene whose tour cannot be planned is listed with the reason)."""
+    from camtrack.bundled import bundled_scenes
+    from camtrack.errors import FieldError
+
+    rows = []
+    for sid in sorted(bundled_scenes()):
+        sc = bundled_scene(sid)
+        for c, w in CASES.items():
+            try:
+                rows.append(run_case(f"{sid} ({c})", sc, None, None, w, repeats))
+            except FieldError as e:
+                log(f"[bench] {sid}: not planned: {e}")
+                break
+    return rows
 
 
 def peak_rss_child(n_steps: int) -> dict:
@@ -145,8 +177,10 @@ def peak_rss_child(n_steps: int) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats and a shorter series")
+    ap.add_argument("--planners-only", action="store_true",
+                    help="only the paper and bundled-scene tables (no scaling series, no plot)")
     args = ap.parse_args()
-    small, big = (3, 1) if args.quick else (7, 3)
+    small, big = (5, 1) if args.quick else (7, 3)
     t0 = time.perf_counter()
     results: dict = {"machine": {"python": platform.python_version(), "platform": platform.platform(),
                                  "cpus": __import__("os").cpu_count()}, "series": {}}
@@ -159,6 +193,15 @@ def main() -> None:
             rows.append(run_case(f"{sid} ({c})", sc, sc.tour.waypoints, sideways, w, small, PAPER_S[(sid, c)]))
     results["series"]["paper"] = rows
     emit(table("paper setting (Pentium II 233 MHz seconds beside)", rows), flush=True)
+
+    rows = bundled_rows(max(small, 5))
+    results["series"]["bundled"] = rows
+    emit(table("bundled scenes, their own tours and parameters (cases b, c, d)", rows), flush=True)
+    if args.planners_only:
+        OUT.mkdir(parents=True, exist_ok=True)
+        (OUT / "bench_planners_only.json").write_text(json.dumps(results, indent=1))
+        (OUT / "bench_planners_only.txt").write_text("\n".join(_EMITTED) + "\n")
+        return
 
     rows = []
     for n in ((250, 1000, 4000) if args.quick else (250, 500, 1000, 2000, 4000, 8000)):
@@ -215,7 +258,7 @@ def plot(results: dict, path: Path) -> None:
                           (axes[1], "grid", "guide workspace grid side (cells)")):
         rows = results["series"][key]
         x = [r["steps"] for r in rows] if key == "tour_length" else [int(r["case"].split()[-1]) for r in rows]
-        for pl, mk in (("bfp", "o-"), ("optimal", "s-")):
+        for pl, mk in (("bfp", "o-"), ("beam", "^-"), ("optimal", "s-")):
             ax.plot(x, [r[pl]["ms_median"] for r in rows], mk, label=f"{pl} (median planning ms)")
         ax.set_xscale("log")
         ax.set_yscale("log")

@@ -28,7 +28,7 @@ PAPER_CASES = {
     "c-direction": {"time": 1000, "direction": 100, "distance": 0, "movement": 0},
     "d-movement": {"time": 1000, "direction": 0, "distance": 0, "movement": 100},
 }
-PLANNERS = ("bfp", "optimal")
+PLANNERS = ("beam", "bfp", "optimal")
 #: Variants beyond the grid of scenes x weightings x planners, each over another code path.
 EXTRA = {
     "paper-fig4/b-distance/bfp/single-queue": ("paper-fig4", "b-distance", "bfp", {"queue": "single"}),
@@ -98,8 +98,21 @@ def cases() -> dict:
     return fns
 
 
+def outcome(run) -> dict:
+    """The fingerprint of the plan ``run()`` makes, or ``{"error": message}`` when planning
+    refuses the tour (a bundled scene whose tour cannot be planned)."""
+    from camtrack.errors import FieldError
+
+    try:
+        return fingerprint(run())
+    except FieldError as e:
+        return {"error": str(e)}
+
+
 def compare(want: dict, got: dict, *, rtol: float = 1e-9) -> list[str]:
     """Differences between two fingerprints, in words (empty: the same plan)."""
+    if "error" in want or "error" in got:
+        return [] if want == got else [f"outcome: {want.get('error', 'a plan')!r} -> {got.get('error', 'a plan')!r}"]
     diffs = []
     for key in ("status", "n", "expanded", "generated", "smoothed_segments", "failure"):
         if want[key] != got[key]:
@@ -123,8 +136,11 @@ def main(argv: list[str]) -> int:
     sys.path.insert(0, str(ROOT))
     doc = {}
     for cid, run in cases().items():
-        doc[cid] = fingerprint(run())
-        print(f"{cid}: {doc[cid]['status']} n={doc[cid]['n']} cost={doc[cid]['cost']:.3f}", file=sys.stderr)
+        doc[cid] = outcome(run)
+        if "error" in doc[cid]:
+            print(f"{cid}: refused: {doc[cid]['error']}", file=sys.stderr)
+        else:
+            print(f"{cid}: {doc[cid]['status']} n={doc[cid]['n']} cost={doc[cid]['cost']:.3f}", file=sys.stderr)
     GOLDEN.parent.mkdir(parents=True, exist_ok=True)
     GOLDEN.write_text(json.dumps(doc, indent=0, sort_keys=True) + "\n", encoding="utf-8")
     return 0

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from _golden import GOLDEN, cases, compare, fingerprint
+from _golden import GOLDEN, cases, compare, outcome
 
 WANT = json.loads(GOLDEN.read_text(encoding="utf-8"))
 CASES = cases()
@@ -22,13 +22,13 @@ def test_golden_covers_every_case():
 
 @pytest.mark.parametrize("cid", sorted(CASES))
 def test_plan_is_unchanged(cid):
-    got = fingerprint(CASES[cid]())
+    got = outcome(CASES[cid])
     diffs = compare(WANT[cid], got)
     assert not diffs, f"{cid} changed: " + "; ".join(diffs)
 
 
 def test_compare_sees_a_moved_sample_and_a_new_count():
-    cid = sorted(WANT)[0]
+    cid = next(c for c in sorted(WANT) if WANT[c].get("status") == "ok")
     moved = json.loads(json.dumps(WANT[cid]))
     moved["every16"][3][4] += 1e-6 * max(1.0, abs(moved["every16"][3][4]))
     moved["expanded"] += 1
