@@ -192,7 +192,8 @@ def test_time_weight_orders_only_the_single_queue():
     out = {}
     for wt in (1.0, 1e5):
         for queue in ("two_level", "single"):
-            plan = plan_tour(sc, weights=Weights(wt, 100, 100, 0), params=Params(queue=queue, smoothing=False))
+            plan = plan_tour(sc, weights=Weights(wt, 100, 100, 0), params=Params(queue=queue, smoothing=False),
+                             planner="bfp")
             assert plan.status == "ok"
             out[wt, queue] = plan.stats
     # two-level list: the time weight cannot change the order, so nothing changes
