@@ -52,8 +52,8 @@ def dp_slice(k, c_prev, codes, tr, lim, c, from_start, sx, sy, c_new, back_row):
     for i in range(n_phi):
         for j in range(n_l):
             s = i * n_l + j
-            px[s], py[s] = camera_xy(tr.txy[kp, 0], tr.txy[kp, 1], tr.theta[kp], tr.phi[i], tr.l[j])
-            if c_prev[s] < np.inf:
+            if c_prev[s] < np.inf:  # only reachable sources are read below
+                px[s], py[s] = camera_xy(tr.txy[kp, 0], tr.txy[kp, 1], tr.theta[kp], tr.phi[i], tr.l[j])
                 n_reach += 1
                 for di in range(-1, 2):
                     for dj in range(-1, 2):
