@@ -4,12 +4,15 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import time
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from _random_problems import SMALL, random_problem
+import camtrack
 from camtrack.bundled import bundled_scene
 from camtrack.params import Params, Weights
 from camtrack.scene import Scene
@@ -183,3 +186,20 @@ def test_feasible_iff_bfp(seed, n_obs, w):
     scene, traj = random_problem(seed, n_obstacles=n_obs)
     _, bfp, opt = _searches(scene, traj, SMALL, w)
     assert (bfp.status == "ok") == (opt.status == "ok")
+
+
+def test_a_huge_view_distance_range_costs_no_more_than_the_map():
+    """Slice tables stop their cone-axis samples at the bounds' diagonal: an l_max of
+    400,000 on a 128-unit map once asked for tens of GB (the service's worker went on
+    allocating after its 504 until the machine ran out of memory)."""
+    scene = camtrack.bundled_scene("paper-fig3")
+
+    def rss_mb() -> float:
+        return next(int(x.split()[1]) for x in open("/proc/self/status") if x.startswith("VmRSS")) / 1024
+
+    before = rss_mb()
+    params = Params.from_dict({"dphi_deg": 0.12, "l_min": 0.0, "l0": 197214.0, "l_max": 394428.0,
+                               "guide_speed": 283949.0, "v_max": 425126.0})
+    plan = camtrack.plan_tour(scene, params=params, planner="optimal", deadline=time.monotonic() + 60)
+    assert plan.status in ("ok", "infeasible")
+    assert rss_mb() - before < 1000

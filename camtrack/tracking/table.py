@@ -251,14 +251,19 @@ class SliceLegality:
         self._mr, self._vr = mr, vr
         # Collision uses dwithin(r + EPS): "hit" = distance <= r + EPS.
         self._mcode = mr.verdicts(self._radius + EPS).ravel() if mr is not None else None
-        n_samples = int(math.floor(p.l_max / self.delta + 0.5)) + 1
+        # No legal cone is longer than the bounds' diagonal (its camera would be outside them),
+        # so the axis samples stop there whatever l_max says (a huge l_max once asked for
+        # tables of millions of samples per view distance: tens of GB).
+        b = scene.bounds
+        reach = min(p.l_max, math.hypot(b[2] - b[0], b[3] - b[1]))
+        n_samples = int(math.floor(reach / self.delta + 0.5)) + 1
         s = self.delta * np.arange(n_samples)
         self._s = s
         lg = space.l
         # A cone of length l is covered by samples m <= round(l / delta) and its axis holds
         # the samples m <= floor(l / delta).
         self._m_cover = np.minimum(np.floor(lg / self.delta + 0.5).astype(np.int64), n_samples - 1)
-        self._m_axis = np.floor(lg / self.delta * (1 - 1e-12)).astype(np.int64)
+        self._m_axis = np.minimum(np.floor(lg / self.delta * (1 - 1e-12)).astype(np.int64), n_samples - 1)
         if vr is not None:
             hd = vr.half_diagonal
             self._vfield = vr.field.ravel()
