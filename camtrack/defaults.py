@@ -156,11 +156,16 @@ class ParamSpec:
 
 _GROUPS = {"guide": ("guide_speed", "guide_radius", "waypoint_tolerance", "max_turn_rate_deg", "guide_heading_deg",
                      "grid"),
-           "camera": ("camera_radius", "v_max", "l_min", "l0", "l_max", "phi0_deg", "phi_range_deg"),
-           "view": ("must_see_width", "fov_half_angle_deg")}
-_CHOICES = {"queue": ("two_level", "single"), "legality": ("auto", "on_the_fly", "table")}
+           "camera": ("camera_radius", "v_max", "l_min", "l0", "l_max", "phi0_deg", "phi_range_deg", "smooth_motion",
+                      "a_max"),
+           "view": ("must_see_width", "fov_half_angle_deg", "framing", "frame_offset_deg", "dead_zone_deg",
+                    "omega_max_deg", "alpha_max_deg")}
+_CHOICES = {"queue": ("two_level", "single"), "legality": ("auto", "on_the_fly", "table"),
+            "framing": ("centred", "lazy")}
 _ANGLES = {"fov_half_angle_deg": (1.0, 89.0, 0.5), "phi0_deg": (-180.0, 180.0, 1.0), "phi_range_deg": (0.0, 360.0, 1.0),
-           "dphi_deg": (0.5, 15.0, 0.5), "max_turn_rate_deg": (5.0, 360.0, 5.0), "guide_heading_deg": (-180.0, 180.0, 1.0)}
+           "dphi_deg": (0.5, 15.0, 0.5), "max_turn_rate_deg": (5.0, 360.0, 5.0), "guide_heading_deg": (-180.0, 180.0, 1.0),
+           "frame_offset_deg": (-89.0, 89.0, 0.5), "dead_zone_deg": (0.0, 30.0, 0.5),
+           "omega_max_deg": (5.0, 720.0, 5.0), "alpha_max_deg": (10.0, 3600.0, 10.0)}
 
 
 def _unit(name: str, scale: Scale) -> str | None:
@@ -212,6 +217,9 @@ def param_specs(scene: Scene) -> list[ParamSpec]:
         elif name in LENGTHS:
             kind = "optional_number" if f.default is None else "number"
             lo, hi, step = _length_range(name, float(value if value is not None else defaults.step), scale)
+        elif name == "a_max":  # an acceleration: up to 5 times the default v_max / 4 per second
+            kind, ref = "optional_number", float(defaults.acceleration_bound)
+            lo, hi, step = 0.0, 5.0 * ref, (0.01 / scale.metres_per_unit if scale.metric else 0.01 * scale.factor)
         elif name in SPEEDS:
             kind = "number"
             ref = float(value)

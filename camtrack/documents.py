@@ -153,6 +153,22 @@ PARAM_FIELDS: dict[str, tuple[str | None, str, dict[str, Any]]] = {
                        "plan. The optimal planner always tabulates.", {}),
     "max_steps": ("steps", "Largest number of time steps of a tour; a longer guide path is refused.",
                   {"ge": 2, "le": 1_000_000}),
+    "smooth_motion": (None, "Smooth the camera's position after the search: a Gaussian-filtered trajectory "
+                            "within a_max, blended back to the search's path wherever the exact checks at every "
+                            "instant need it (false: the search's grid path, as in the paper).", {}),
+    "a_max": ("scene units/s^2", "The camera's acceleration bound for smooth_motion; null means v_max / 4 per "
+                                 "second. A tight passage may force more (stats.accel_over_limit).", {"gt": 0}),
+    "framing": (None, "How the camera turns: centred (holds the guide at frame_offset_deg, with a dead zone and "
+                      "damped rotation within omega_max_deg and alpha_max_deg; the view cone always wins) or lazy "
+                      "(the paper's: turns only when the guide would leave the view cone).", {}),
+    "frame_offset_deg": ("deg", "Where centred framing holds the guide: its angle from the frame's centre, "
+                                "counter-clockwise positive (bearing - heading = -view_angle); 0 is the centre. "
+                                "Must be within +-fov_half_angle_deg.", {}),
+    "dead_zone_deg": ("deg", "Half-width of centred framing's dead zone around frame_offset_deg: the camera does "
+                             "not turn while the guide stays inside it. In [0, fov_half_angle_deg).", {"ge": 0}),
+    "omega_max_deg": ("deg/s", "The camera's largest angular speed under centred framing (the view cone wins "
+                               "where it must: stats.framing_limited_steps).", {"gt": 0}),
+    "alpha_max_deg": ("deg/s^2", "The camera's largest angular acceleration under centred framing.", {"gt": 0}),
 }
 #: Per :class:`~camtrack.params.Weights` field: its description (weights have no unit).
 WEIGHT_FIELDS: dict[str, str] = {
@@ -177,8 +193,28 @@ STATS_FIELDS: dict[str, tuple[str | None, str]] = {
     "legality": (None, "The legality evaluation the search used: on_the_fly or table."),
     "legality_evaluated": (None, "Configurations whose legality was evaluated."),
     "smoothed_segments": (None, "Stretches of the path the smoothing pass replaced by straight segments."),
+    "accel_max": ("scene units/s^2", "Largest camera acceleration, |C(k+1) - 2 C(k) + C(k-1)| / dt^2 over the inner "
+                                     "samples. Optional (0 when absent)."),
+    "accel_p95": ("scene units/s^2", "95th percentile of the same accelerations. Optional."),
+    "accel_over_limit": (None, "Inner samples whose acceleration exceeds a_max (a tight passage forced more). "
+                               "Optional."),
+    "omega_max_deg": ("deg/s", "Largest angular rate of the camera's heading between samples, |wrap(h(k+1) - "
+                               "h(k))| / dt. Optional."),
+    "reversals_per_100": (None, "Velocity reversals per 100 samples: consecutive camera displacements with a "
+                                "negative dot product, both longer than 0.05 v_max dt. Optional."),
+    "outer_share": (None, "Share (0..1) of samples with the guide in the outer fifth of the view cone, "
+                          "|view_angle| > 0.8 fov_half_angle. Optional."),
+    "smoothed_samples": (None, "Samples the motion smoothing moved from the search's path (smooth_motion). "
+                               "Optional."),
+    "framing_limited_steps": (None, "Samples where centred framing let the view cone override the angular "
+                                    "limits (or, between samples, put the heading straight on the guide). "
+                                    "Optional."),
 }
-_CHOICES = {"queue": ("two_level", "single"), "legality": ("auto", "on_the_fly", "table")}
+#: The stats added after the first plan documents: optional when reading (0 when absent).
+OPTIONAL_STATS = ("accel_max", "accel_p95", "accel_over_limit", "omega_max_deg", "reversals_per_100", "outer_share",
+                  "smoothed_samples", "framing_limited_steps")
+_CHOICES = {"queue": ("two_level", "single"), "legality": ("auto", "on_the_fly", "table"),
+            "framing": ("centred", "lazy")}
 
 
 def _value_type(name: str, hint: Any) -> Any:
@@ -379,7 +415,8 @@ class SceneRef(_Open):
 
 
 def _stats_model() -> type[BaseModel]:
-    """The plan's ``stats``: every :class:`~camtrack.plan.PlanStats` field, required."""
+    """The plan's ``stats``: every :class:`~camtrack.plan.PlanStats` field, required but
+    those of :data:`OPTIONAL_STATS` (0 when absent)."""
     hints = typing.get_type_hints(PlanStats)
     spec: dict[str, Any] = {}
     for f in dc_fields(PlanStats):
@@ -388,7 +425,10 @@ def _stats_model() -> type[BaseModel]:
             typ: Any = Literal[LEGALITY_USED]  # type: ignore[valid-type]
         else:
             typ = {float: NonNegative, int: Count, str: StrictStr}[hints[f.name]]
-        spec[f.name] = (typ, doc_field(text, unit=unit))
+        if f.name in OPTIONAL_STATS:
+            spec[f.name] = (typ, doc_field(text, f.default, unit=unit))
+        else:
+            spec[f.name] = (typ, doc_field(text, unit=unit))
     return create_model("PlanStatsDocument", __base__=_Open, __doc__="Figures of the planning run.", **spec)
 
 

@@ -97,6 +97,29 @@ class Params:
         ``on_the_fly``, the faster for BFP). The optimal planner always tabulates slices.
     max_steps : int
         Cap on the number of time steps of a tour.
+    smooth_motion : bool
+        Smooth the camera's position after the search (:mod:`camtrack.tracking.smoothing`):
+        a Gaussian-filtered trajectory within ``a_max``, blended back to the search's path
+        wherever the exact checks need it. ``False`` keeps the search's grid path (the
+        paper's).
+    a_max : float or None
+        The camera's acceleration bound for the smoothing (units/s^2); ``None`` means
+        ``v_max / 4`` per second. A tight passage may force more (counted in the stats).
+    framing : {"centred", "lazy"}
+        How the camera turns (:mod:`camtrack.tracking.framing`). ``"centred"`` keeps the
+        guide at ``frame_offset_deg`` in the frame, with a dead zone and damped rotation
+        within ``omega_max_deg`` and ``alpha_max_deg``; ``"lazy"`` is the paper's view-angle
+        pass (turn only when the guide would leave the cone).
+    frame_offset_deg : float
+        Where ``centred`` framing holds the guide: its angle from the frame's centre,
+        counter-clockwise positive (``bearing - heading``); 0 is the centre.
+    dead_zone_deg : float
+        Half-width of the dead zone around ``frame_offset_deg``: the camera does not turn
+        while the guide stays inside it.
+    omega_max_deg : float
+        The camera's largest angular speed when framing (deg/s).
+    alpha_max_deg : float
+        The camera's largest angular acceleration when framing (deg/s^2).
     """
 
     dt: float | None = 0.5
@@ -121,6 +144,13 @@ class Params:
     smoothing: bool = True
     legality: str = "auto"
     max_steps: int = 100_000
+    smooth_motion: bool = True
+    a_max: float | None = None
+    framing: str = "centred"
+    frame_offset_deg: float = 0.0
+    dead_zone_deg: float = 1.0
+    omega_max_deg: float = 90.0
+    alpha_max_deg: float = 360.0
 
     # -- derived -----------------------------------------------------------------
     @property
@@ -149,6 +179,11 @@ class Params:
         """``dt``, derived from the velocity bound when not given (section 4)."""
         return self.dt if self.dt is not None else self.step / self.v_max
 
+    @property
+    def acceleration_bound(self) -> float:
+        """``a_max``, or ``v_max / 4`` per second when not given (units/s^2)."""
+        return self.a_max if self.a_max is not None else self.v_max / 4.0
+
     def resolved(self) -> Params:
         """A copy with ``dt`` and ``dp`` filled in, as reported in a plan."""
         return replace(self, dt=self.time_step, dp=self.step)
@@ -176,7 +211,7 @@ class Params:
                 raise ParamsError(f"{where}.{name}", f"must be {'>= 0' if allow_zero else '> 0'}, got {v}")
 
         for n in ("dt", "guide_speed", "v_max", "must_see_width", "l_max", "dphi_deg", "dp",
-                  "waypoint_tolerance", "max_turn_rate_deg"):
+                  "waypoint_tolerance", "max_turn_rate_deg", "a_max", "omega_max_deg", "alpha_max_deg"):
             pos(n)
         for n in ("guide_radius", "camera_radius", "l_min"):
             pos(n, allow_zero=True)
@@ -200,8 +235,19 @@ class Params:
             raise ParamsError(f"{where}.queue", f"unknown queue {self.queue!r}; use 'two_level' or 'single'")
         if self.legality not in ("auto", "on_the_fly", "table"):
             raise ParamsError(f"{where}.legality", f"unknown mode {self.legality!r}; use 'auto', 'on_the_fly' or 'table'")
+        self._check_framing(where)
         if not (2 <= self.max_steps <= 1_000_000):
             raise ParamsError(f"{where}.max_steps", f"must be in [2, 1000000], got {self.max_steps}")
+
+    def _check_framing(self, where: str) -> None:
+        if self.framing not in ("centred", "lazy"):
+            raise ParamsError(f"{where}.framing", f"unknown framing {self.framing!r}; use 'centred' or 'lazy'")
+        if not (math.isfinite(self.frame_offset_deg) and abs(self.frame_offset_deg) < self.fov_half_angle_deg):
+            raise ParamsError(f"{where}.frame_offset_deg", f"must be within +-fov_half_angle_deg "
+                              f"({self.fov_half_angle_deg}), got {self.frame_offset_deg}")
+        if not (math.isfinite(self.dead_zone_deg) and 0 <= self.dead_zone_deg < self.fov_half_angle_deg):
+            raise ParamsError(f"{where}.dead_zone_deg", f"must be in [0, fov_half_angle_deg = "
+                              f"{self.fov_half_angle_deg}), got {self.dead_zone_deg}")
 
 
 def _from_dict(cls: type, d: Any, where: str) -> Any:

@@ -25,7 +25,11 @@ CSV_COLUMNS = ("t", "target_x", "target_y", "target_theta", "camera_x", "camera_
 
 @dataclass(frozen=True)
 class PlanStats:
-    """Figures of one planning run (times in milliseconds)."""
+    """Figures of one planning run (times in milliseconds).
+
+    The motion's quality figures (``accel_max`` .. ``outer_share``) are
+    :func:`camtrack.quality.motion_quality`'s; documents without them read as 0.
+    """
 
     planning_ms: float = 0.0
     guide_ms: float = 0.0
@@ -39,6 +43,14 @@ class PlanStats:
     legality: str = "on_the_fly"
     legality_evaluated: int = 0
     smoothed_segments: int = 0
+    accel_max: float = 0.0
+    accel_p95: float = 0.0
+    accel_over_limit: int = 0
+    omega_max_deg: float = 0.0
+    reversals_per_100: float = 0.0
+    outer_share: float = 0.0
+    smoothed_samples: int = 0
+    framing_limited_steps: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

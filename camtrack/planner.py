@@ -2,7 +2,9 @@
 
 This is the paper's pipeline (sections 3-4): a path planning module for the target, a
 motion tracking module for the camera (BFP, or the optimal dynamic-programming planner it
-is measured against), smoothing, and the view-angle pass.
+is measured against), section 3's smoothing, then the motion's smoothing
+(:mod:`camtrack.tracking.smoothing`) and the framing (:mod:`camtrack.tracking.framing`).
+The paper's configuration is ``smooth_motion=False, framing="lazy"``.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from camtrack.errors import ParamsError, SceneError
 from camtrack.guide import SearchTimeout, plan_guide
 from camtrack.params import Params, Weights
 from camtrack.plan import Plan, PlanStats
+from camtrack.quality import motion_quality
 from camtrack.scene import Scene
 from camtrack.termination import Termination
 from camtrack.tracking import (
@@ -27,8 +30,9 @@ from camtrack.tracking import (
     best_first_search,
     optimal_search,
     smooth_path,
-    view_angles,
 )
+from camtrack.tracking.framing import frame
+from camtrack.tracking.smoothing import smooth_motion
 
 __all__ = ["PLANNERS", "guide_stopped", "legality_mode", "plan_tour", "track", "warm_up"]
 
@@ -62,6 +66,28 @@ def _search(problem: TrackingProblem, planner: str, start: tuple[float, float] |
     return optimal_search(problem, start=start, deadline=deadline, progress=progress)
 
 
+def _postprocess(scene: Scene, trajectory: TargetTrajectory, problem: TrackingProblem, phi: np.ndarray,
+                 l: np.ndarray, params: Params, ok: bool, initial_heading: float | None
+                 ) -> tuple[np.ndarray, dict]:
+    """The camera array (M, 6) after the motion smoothing (an ``ok`` path, if
+    ``params.smooth_motion``) and the framing, and the motion's figures for the stats."""
+    m = len(phi)
+    if m == 0:
+        return np.zeros((0, 6)), {}
+    t = trajectory.t[:m]
+    target = np.column_stack([trajectory.xy[:m], trajectory.theta[:m]])
+    smoothed = 0
+    if ok and params.smooth_motion and m > 2:
+        sm = smooth_motion(scene, t, target, phi, l, params)
+        cam_xy, phi, l, smoothed = sm.xy, sm.phi, sm.l, sm.smoothed_samples
+    else:
+        cam_xy = problem.space.camera_xy(np.arange(m), phi, l)
+    fr = frame(t, target, cam_xy, params, initial_heading=initial_heading)
+    camera = np.column_stack([cam_xy, fr.heading, phi, l, fr.view_angle])
+    q = motion_quality(camera, problem.space.dt, params.v_max, params.fov_half_angle, params.acceleration_bound)
+    return camera, {**q.to_dict(), "smoothed_samples": smoothed, "framing_limited_steps": fr.limited_steps}
+
+
 def track(
     scene: Scene,
     trajectory: TargetTrajectory,
@@ -74,7 +100,7 @@ def track(
     deadline: float | Termination | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> tuple[SearchResult, np.ndarray, PlanStats]:
-    """Plan the camera along a given target trajectory: search, smoothing, view angles.
+    """Plan the camera along a given target trajectory: search, smoothing, framing.
 
     Returns
     -------
@@ -97,26 +123,25 @@ def track(
     if res.status == "ok" and params.smoothing and len(phi) > 2:
         phi, l, replaced = smooth_path(problem, phi, l)
         res = replace(res, phi=phi, l=l)
-    m = len(phi)
-    cam_xy = problem.space.camera_xy(np.arange(m), phi, l) if m else np.zeros((0, 2))
-    if m:
-        heading, va = view_angles(cam_xy, trajectory.xy[:m], params.fov_half_angle, initial_heading=initial_heading)
-    else:
-        heading = va = np.zeros(0)
-    camera = np.column_stack([cam_xy, heading, phi, l, va]) if m else np.zeros((0, 6))
+    camera, motion = _postprocess(scene, trajectory, problem, phi, l, params, res.status == "ok", initial_heading)
     t2 = time.perf_counter()
+    m = len(camera)
+    if motion.get("smoothed_samples"):
+        res = replace(res, phi=camera[:, 3].copy(), l=camera[:, 4].copy())
+    cam_xy = camera[:, :2]
     disp = np.hypot(*np.diff(cam_xy, axis=0).T) if m > 1 else np.zeros(0)
     stats = PlanStats(
         tracking_ms=(t1 - t0) * 1e3,
         postprocess_ms=(t2 - t1) * 1e3,
         expanded=res.expanded,
         generated=res.generated,
-        cost=problem.cost.path_cost(phi, l, cam_xy) if m else 0.0,
+        cost=problem.cost.path_cost(camera[:, 3], camera[:, 4], cam_xy) if m else 0.0,
         camera_path_length=float(disp.sum()),
         max_camera_speed=float(disp.max() / problem.space.dt) if len(disp) else 0.0,
         legality=mode,
         legality_evaluated=problem.validity.counts.evaluated,
         smoothed_segments=replaced,
+        **motion,
     )
     return res, camera, stats
 
