@@ -210,6 +210,9 @@ STATS_FIELDS: dict[str, tuple[str | None, str]] = {
                                     "limits (or, between samples, put the heading straight on the guide). "
                                     "Optional."),
 }
+#: The params added after the first plan documents: optional in a plan (the default when absent).
+OPTIONAL_PARAMS = ("smooth_motion", "a_max", "framing", "frame_offset_deg", "dead_zone_deg", "omega_max_deg",
+                   "alpha_max_deg")
 #: The stats added after the first plan documents: optional when reading (0 when absent).
 OPTIONAL_STATS = ("accel_max", "accel_p95", "accel_over_limit", "omega_max_deg", "reversals_per_100", "outer_share",
                   "smoothed_samples", "framing_limited_steps")
@@ -250,7 +253,7 @@ def _model_from_dataclass(name: str, cls: type, doc: str, *, resolved: bool) -> 
         if resolved and f.name in ("dt", "dp"):
             typ = Number
         default = list(f.default) if isinstance(f.default, tuple) else f.default
-        if resolved:
+        if resolved and f.name not in OPTIONAL_PARAMS:
             spec[f.name] = (typ, doc_field(text, unit=unit, **bounds))
         else:
             spec[f.name] = (typ, doc_field(text, default, unit=unit, **bounds))
