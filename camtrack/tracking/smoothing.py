@@ -8,7 +8,8 @@ with a smooth trajectory of bounded acceleration that is legal at every instant:
    ``sigma`` (s), the smallest of :data:`SIGMAS_S` whose fully smoothed path keeps the
    95th-percentile acceleration within ``a_max / 2`` (the widest when none does). Each filtered position is
    put back into the allowed ranges: ``l`` clamped into ``[l_min, l_max]`` and ``phi``
-   into ``phi0 +- phi_range / 2`` (each a hair inside, :data:`RANGE_MARGIN`).
+   into ``phi0 +- phi_range / 2`` (each a hair inside, :data:`RANGE_MARGIN`), and the
+   kinks this leaves are filtered and clamped again (:func:`smoothed`).
 2. **Blend.** Each level of :data:`LEVELS` stands for a path: level 0 the search's, level
    1 the Gaussian of width ``sigma``, the levels between Gaussians of ``0.75 sigma``,
    ``0.5 sigma``, ``0.25 sigma`` (near obstacles a narrower filter still removes the stair
@@ -54,6 +55,8 @@ LEVELS = (0.0, 0.25, 0.5, 0.75, 1.0)
 PASSES = 6
 #: Clamped distances and directions stay this fraction of their range inside it.
 RANGE_MARGIN = 1e-3
+#: Rounds of filtering again (half the width) and clamping again after the first clamp.
+RECLAMP = 2
 #: Reach (s) of the blend weights' erosion and filter.
 BLEND_S = 1.0
 
@@ -121,6 +124,16 @@ def _clamped(xy: np.ndarray, target: np.ndarray, phi_branch: np.ndarray, p: Para
     phi = np.clip(phi, p.phi0 - p.phi_half_range + dphi, p.phi0 + p.phi_half_range - dphi)
     l = np.clip(l, p.l_min + dl, p.l_max - dl)
     return camera_positions(target[:, :2], target[:, 2], phi, l), phi, l
+
+
+def smoothed(raw: np.ndarray, target: np.ndarray, phi_raw: np.ndarray, p: Params, sigma_s: float) -> np.ndarray:
+    """``raw`` (N, 2) filtered by a Gaussian of ``sigma_s`` seconds and put back into the
+    ranges; then :data:`RECLAMP` times filtered by half that width and put back again, so the
+    kinks the clamp leaves (where the guide turns sharply) are smoothed too."""
+    xy = _clamped(gaussian(raw, sigma_s / p.time_step), target, phi_raw, p)[0]
+    for _ in range(RECLAMP):
+        xy = _clamped(gaussian(xy, 0.5 * sigma_s / p.time_step), target, phi_raw, p)[0]
+    return xy
 
 
 def _weights(cap: np.ndarray, reach: int) -> np.ndarray:
@@ -208,7 +221,7 @@ def _pick_sigma(raw: np.ndarray, target: np.ndarray, phi_raw: np.ndarray, p: Par
     samples), else the widest."""
     dt = p.time_step
     for s in SIGMAS_S:
-        xy, _, _ = _clamped(gaussian(raw, s / dt), target, phi_raw, p)
+        xy = smoothed(raw, target, phi_raw, p, s)
         acc = accelerations(xy, dt)
         if len(acc) == 0 or np.percentile(acc, 95) <= 0.5 * a_max:
             return s
@@ -222,7 +235,7 @@ def _paths(raw: np.ndarray, target: np.ndarray, phi_raw: np.ndarray, p: Params, 
     top = len(LEVELS) - 1
     for j in range(1, top + 1):
         s = sigma_s * j / top
-        out.append(_clamped(gaussian(raw, s / p.time_step), target, phi_raw, p)[0])
+        out.append(smoothed(raw, target, phi_raw, p, s))
     return np.stack(out)
 
 
