@@ -57,6 +57,7 @@ load: install
 bench: install
 	bash scripts/ensure_chromium.sh
 	$(BIN)/python benchmarks/bench_planners.py
+	$(BIN)/python benchmarks/bench_quality.py
 	$(BIN)/python benchmarks/bench_api.py
 	$(BIN)/python benchmarks/bench_page.py
 	$(BIN)/python benchmarks/bench_storm.py

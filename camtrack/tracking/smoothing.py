@@ -6,7 +6,8 @@ with a smooth trajectory of bounded acceleration that is legal at every instant:
 
 1. **Filter.** The camera's world positions are filtered with a Gaussian of width
    ``sigma`` (s), the smallest of :data:`SIGMAS_S` whose fully smoothed path keeps the
-   95th-percentile acceleration within ``a_max / 2`` (the widest when none does). Each filtered position is
+   95th-percentile acceleration within ``a_max / 2`` (the one with the lowest when none
+   does). Each filtered position is
    put back into the allowed ranges: ``l`` clamped into ``[l_min, l_max]`` and ``phi``
    into ``phi0 +- phi_range / 2`` (each a hair inside, :data:`RANGE_MARGIN`), and the
    kinks this leaves are filtered and clamped again (:func:`smoothed`).
@@ -216,16 +217,20 @@ class _Prover:
 
 
 def _pick_sigma(raw: np.ndarray, target: np.ndarray, phi_raw: np.ndarray, p: Params, a_max: float) -> float:
-    """The smallest width of :data:`SIGMAS_S` whose clamped, fully smoothed path keeps the
-    95th-percentile acceleration within half of ``a_max`` (room for the partly blended
-    samples), else the widest."""
+    """The smallest width of :data:`SIGMAS_S` whose fully smoothed path (:func:`smoothed`)
+    keeps the 95th-percentile acceleration within half of ``a_max`` (room for the partly
+    blended samples); when none does, the one with the lowest (a wider filter is not always
+    smoother: the clamps into the ranges bend it where the guide turns)."""
     dt = p.time_step
+    best, best_p95 = SIGMAS_S[-1], math.inf
     for s in SIGMAS_S:
-        xy = smoothed(raw, target, phi_raw, p, s)
-        acc = accelerations(xy, dt)
-        if len(acc) == 0 or np.percentile(acc, 95) <= 0.5 * a_max:
+        acc = accelerations(smoothed(raw, target, phi_raw, p, s), dt)
+        p95 = float(np.percentile(acc, 95)) if len(acc) else 0.0
+        if p95 <= 0.5 * a_max:
             return s
-    return SIGMAS_S[-1]
+        if p95 < best_p95:
+            best, best_p95 = s, p95
+    return best
 
 
 def _paths(raw: np.ndarray, target: np.ndarray, phi_raw: np.ndarray, p: Params, sigma_s: float) -> np.ndarray:
