@@ -34,6 +34,11 @@ EXTRA = {
     "paper-fig4/b-distance/bfp/single-queue": ("paper-fig4", "b-distance", "bfp", {"queue": "single"}),
     "factory/c-direction/bfp/table": ("factory", "c-direction", "bfp", {"legality": "table"}),
     "museum/d-movement/bfp/no-smoothing": ("museum", "d-movement", "bfp", {"smoothing": False}),
+    # the paper's configuration: the search's path and the lazy view angle
+    "paper-fig4/c-direction/bfp/paper-config": ("paper-fig4", "c-direction", "bfp",
+                                                {"smooth_motion": False, "framing": "lazy"}),
+    "factory/b-distance/optimal/paper-config": ("factory", "b-distance", "optimal",
+                                                {"smooth_motion": False, "framing": "lazy"}),
 }
 #: Replans (scene, case, planner, from_t, new weights).
 REPLANS = {
