@@ -183,7 +183,7 @@ STATS_FIELDS: dict[str, tuple[str | None, str]] = {
     "planning_ms": ("ms", "Wall-clock time of the whole planning run (a replan: of the whole replan)."),
     "guide_ms": ("ms", "Planning the guide's path."),
     "tracking_ms": ("ms", "The camera's tracking search."),
-    "postprocess_ms": ("ms", "Smoothing and the view-angle pass."),
+    "postprocess_ms": ("ms", "Post-processing: section 3's smoothing, the motion smoothing and the framing."),
     "expanded": (None, "Search nodes expanded (BFP) or reached (optimal planner)."),
     "generated": (None, "Search nodes generated (BFP) or transitions evaluated (optimal planner)."),
     "cost": (None, "The plan's cost: the sum over samples 1..N-1 of w_direction*f2 + w_distance*f3 + "
