@@ -34,7 +34,7 @@ exactly the search's. The headings are the framing's (:mod:`camtrack.tracking.fr
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -167,20 +167,38 @@ def _candidate(paths: np.ndarray, w: np.ndarray, target: np.ndarray, phi_raw: np
     return xy, phi, l
 
 
-def camera_interval_failures(scene: Scene, t: np.ndarray, target: np.ndarray, camera: np.ndarray, p: Params
-                             ) -> np.ndarray:
+def camera_interval_failures(scene: Scene, t: np.ndarray, target: np.ndarray, camera: np.ndarray, p: Params,
+                             intervals: np.ndarray | None = None) -> np.ndarray:
     """Intervals (sorted indices) where the camera's motion fails an exact check at some
     instant: what :func:`camtrack.validate.interval_violations` checks but the guide's own
-    swept disc (the guide's path is not the camera's to change)."""
+    swept disc (the guide's path is not the camera's to change).
+
+    Only ``intervals`` (indices, default all) are checked; the cheap checks (ranges, speed,
+    the swept disc) run first and the visibility cone only on the intervals they pass."""
     if len(t) < 2:
         return np.zeros(0, dtype=np.int64)
-    mo = Motion.from_arrays(t, target, camera)
+    full = Motion.from_arrays(t, target, camera)
+    k = np.arange(full.m) if intervals is None else np.asarray(intervals, dtype=np.int64)
+    if len(k) == 0:
+        return k
+    mo = _subset(full, k)
     out: list = []
-    capsule_violations(scene, mo, "camera", p.camera_radius, out)
-    cone_interval_violations(scene, mo, p.must_see_width, out)
     range_interval_violations(mo, p, out)
     speed_interval_violations(mo, p, out)
-    return np.unique(np.asarray([v.interval for v in out if v.interval is not None], dtype=np.int64))
+    capsule_violations(scene, mo, "camera", p.camera_radius, out)
+    failed = np.zeros(mo.m, dtype=bool)
+    failed[[v.interval for v in out if v.interval is not None]] = True
+    rest = np.nonzero(~failed)[0]
+    if len(rest):
+        cone: list = []
+        cone_interval_violations(scene, _subset(mo, rest), p.must_see_width, cone)
+        failed[rest[[v.interval for v in cone if v.interval is not None]]] = True
+    return k[failed]
+
+
+def _subset(mo: Motion, k: np.ndarray) -> Motion:
+    """The intervals ``k`` of ``mo`` as a motion of their own (interval i is ``k[i]``)."""
+    return Motion(*(getattr(mo, f.name)[k] for f in fields(Motion)))
 
 
 class _Prover:
@@ -203,14 +221,7 @@ class _Prover:
             heading = np.arctan2(d[:, 1], d[:, 0])
             camera = np.column_stack([xy, heading, phi, l, np.zeros(len(xy))])
             self.bad[k] = False
-            # the runs of intervals to check, laid end to end: one call; the intervals
-            # joining two runs are not the plan's and their answers are dropped
-            starts = k[np.r_[True, np.diff(k) > 1]]
-            ends = k[np.r_[np.diff(k) > 1, True]]
-            idx = np.concatenate([np.arange(a, b + 2) for a, b in zip(starts.tolist(), ends.tolist())])
-            found = camera_interval_failures(self.scene, self.t[idx], self.target[idx], camera[idx], self.p)
-            real = idx[found + 1] == idx[found] + 1
-            self.bad[idx[found[real]]] = True
+            self.bad[camera_interval_failures(self.scene, self.t, self.target, camera, self.p, k)] = True
             self.checked += len(k)
             self.seen = xy.copy()
         return np.nonzero(self.bad & (moved[:-1] | moved[1:]))[0]
