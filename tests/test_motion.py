@@ -11,6 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 import camtrack
 from camtrack import Params, Weights
@@ -21,9 +22,11 @@ from camtrack.quality import accelerations, motion_quality, reversals
 from camtrack.tracking import view_angles
 from camtrack.tracking.framing import centred_headings
 from camtrack.tracking.smoothing import smooth_motion
-from camtrack.validate import validate_plan
+from camtrack.planner import track
+from camtrack.validate import interval_violations, validate_plan
 from camtrack.validate.motion import Motion, range_interval_violations
 
+from _random_problems import SMALL, random_problem
 from helpers import PAPER_CASES
 
 SCENES = ("paper-fig3", "paper-fig4", "factory", "museum", "westport")
@@ -192,3 +195,26 @@ def test_quality_formulas():
     jitter = np.column_stack([0.001 * (-1.0) ** np.arange(10), np.zeros(10)])  # standing still, shaking
     assert int(reversals(jitter, 0.0).sum()) == 8
     assert int(reversals(jitter, 0.1).sum()) == 0
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), case=st.sampled_from(sorted(PAPER_CASES)))
+def test_random_problems_smoothing_and_framing_never_add_a_violation(seed, case):
+    """On random scenes: what the motion smoothing moves and what the framing turns is legal
+    at every instant (the search's own intervals may still fail until it proves them)."""
+    scene, traj = random_problem(seed, n_steps=60)
+    w = Weights(**PAPER_CASES[case])
+    res, camera, stats = track(scene, traj, weights=w, params=SMALL)
+    _, raw, _ = track(scene, traj, weights=w, params=replace(SMALL, **PAPER_CONFIG))
+    if res.status != "ok":
+        return
+    m = len(camera)
+    target = np.column_stack([traj.xy[:m], traj.theta[:m]])
+    moved = np.any(camera[:, :2] != raw[:, :2], axis=1)
+    assert not moved[0]
+    for v in interval_violations(scene, traj.t[:m], target, camera, SMALL):
+        if v.check == "collision" and "guide disc" in v.message:
+            continue  # the guide's path is not the camera's
+        assert v.check != "view_angle", v
+        assert not (moved[v.interval] or moved[v.interval + 1]), v
+    assert stats.outer_share <= 0.10 or stats.framing_limited_steps > 0
