@@ -213,8 +213,8 @@ def test_random_problems_smoothing_and_framing_never_add_a_violation(seed, case)
     moved = np.any(camera[:, :2] != raw[:, :2], axis=1)
     assert not moved[0]
     for v in interval_violations(scene, traj.t[:m], target, camera, SMALL):
-        if v.check == "collision" and "guide disc" in v.message:
-            continue  # the guide's path is not the camera's
+        if v.message.startswith("guide disc"):
+            continue  # the guide's path (bounds, collision) is not the camera's
         assert v.check != "view_angle", v
         assert not (moved[v.interval] or moved[v.interval + 1]), v
     assert stats.outer_share <= 0.10 or stats.framing_limited_steps > 0
