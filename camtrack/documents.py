@@ -165,7 +165,8 @@ PARAM_FIELDS: dict[str, tuple[str | None, str, dict[str, Any]]] = {
                                 "counter-clockwise positive (bearing - heading = -view_angle); 0 is the centre. "
                                 "Must be within +-fov_half_angle_deg.", {}),
     "dead_zone_deg": ("deg", "Half-width of centred framing's dead zone around frame_offset_deg: the camera does "
-                             "not turn while the guide stays inside it. In [0, fov_half_angle_deg).", {"ge": 0}),
+                             "not turn while the guide stays inside it (at most half the room the cone leaves beside the "
+                             "offset is used).", {"ge": 0, "le": 90}),
     "omega_max_deg": ("deg/s", "The camera's largest angular speed under centred framing (the view cone wins "
                                "where it must: stats.framing_limited_steps).", {"gt": 0}),
     "alpha_max_deg": ("deg/s^2", "The camera's largest angular acceleration under centred framing.", {"gt": 0}),

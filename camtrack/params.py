@@ -115,7 +115,8 @@ class Params:
         counter-clockwise positive (``bearing - heading``); 0 is the centre.
     dead_zone_deg : float
         Half-width of the dead zone around ``frame_offset_deg``: the camera does not turn
-        while the guide stays inside it.
+        while the guide stays inside it (at most half of what the cone leaves beside the
+        offset is used).
     omega_max_deg : float
         The camera's largest angular speed when framing (deg/s).
     alpha_max_deg : float
@@ -245,9 +246,8 @@ class Params:
         if not (math.isfinite(self.frame_offset_deg) and abs(self.frame_offset_deg) < self.fov_half_angle_deg):
             raise ParamsError(f"{where}.frame_offset_deg", f"must be within +-fov_half_angle_deg "
                               f"({self.fov_half_angle_deg}), got {self.frame_offset_deg}")
-        if not (math.isfinite(self.dead_zone_deg) and 0 <= self.dead_zone_deg < self.fov_half_angle_deg):
-            raise ParamsError(f"{where}.dead_zone_deg", f"must be in [0, fov_half_angle_deg = "
-                              f"{self.fov_half_angle_deg}), got {self.dead_zone_deg}")
+        if not (math.isfinite(self.dead_zone_deg) and 0 <= self.dead_zone_deg <= 90):
+            raise ParamsError(f"{where}.dead_zone_deg", f"must be in [0, 90], got {self.dead_zone_deg}")
 
 
 def _from_dict(cls: type, d: Any, where: str) -> Any:

@@ -173,10 +173,11 @@ def test_old_plan_documents_without_the_new_fields_still_read():
 
 
 def test_new_params_are_checked():
-    for bad in ({"a_max": 0.0}, {"framing": "wobbly"}, {"frame_offset_deg": 20.0}, {"dead_zone_deg": -1.0},
+    for bad in ({"a_max": 0.0}, {"framing": "wobbly"}, {"frame_offset_deg": 20.0}, {"dead_zone_deg": -1.0}, {"dead_zone_deg": 91.0},
                 {"omega_max_deg": 0.0}, {"alpha_max_deg": -5.0}):
         with pytest.raises(camtrack.ParamsError):
             Params.from_dict(bad)
+    Params.from_dict({"fov_half_angle_deg": 0.5})  # a narrow cone with the default dead zone is fine
     assert Params().acceleration_bound == Params().v_max / 4
     assert Params(a_max=2.0).acceleration_bound == 2.0
 

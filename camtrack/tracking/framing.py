@@ -10,7 +10,8 @@ Two framings (``Params.framing``):
   aims to hold the guide at ``frame_offset_deg`` from the frame's centre:
 
   1. **Dead zone.** The aim moves only when the guide leaves ``+-dead_zone_deg`` around
-     that position, and then just enough to bring it back to the zone's edge.
+     that position (at most half the room the cone leaves beside it), and then just
+     enough to bring it back to the zone's edge.
   2. **Damping.** The aim is filtered with a Gaussian of :data:`DAMPING_S` seconds, so the
      camera starts and stops turning gently and anticipates the guide's turns a little.
   3. **Limits.** The heading follows the damped aim with an angular speed of at most
@@ -95,7 +96,8 @@ def _aim(bearing: np.ndarray, p: Params, dt: float, h0: float) -> np.ndarray:
     """The damped aim: the heading that holds the guide at the frame offset, moved only when
     the guide leaves the dead zone, then filtered."""
     centre = bearing - math.radians(p.frame_offset_deg)
-    dz = math.radians(p.dead_zone_deg)
+    room = p.fov_half_angle - abs(math.radians(p.frame_offset_deg))
+    dz = min(math.radians(p.dead_zone_deg), 0.5 * room)
     lazy = np.empty(len(centre))
     h = h0
     for k, c in enumerate(centre.tolist()):
