@@ -202,10 +202,7 @@ def test_bundled_guide_plans_in_10_ms(sid: str) -> None:
     median of three rounds of nine, as other processes share the machine's cores."""
     scene = BUNDLED[sid]
     params = Params.from_dict(dict(scene.tour.params))
-    try:
-        plan_guide(scene, scene.tour.waypoints, params)
-    except GuideError as exc:
-        pytest.skip(f"the scene's tour does not plan: {exc}")
+    plan_guide(scene, scene.tour.waypoints, params)  # every bundled tour plans (a GuideError fails)
     medians = []
     for _ in range(3):
         times = []
