@@ -37,7 +37,7 @@ from camtrack.tracking import LEGALITY_MODES
 
 __all__ = [
     "CameraState", "FailureDocument", "FailureReasons", "GeoJSONDocument", "GeoJSONFeature", "ObstacleDocument",
-    "PARAM_FIELDS", "ParamsOverrides", "PlanDocument", "PlanParams", "PlanRequestDocument", "PlanStatsDocument",
+    "OPTIONAL_STATS", "PARAM_FIELDS", "ParamsOverrides", "PlanDocument", "PlanParams", "PlanRequestDocument", "PlanStatsDocument",
     "PlanWeights", "REQUEST_SCHEMA", "ReplannedFrom", "STATS_FIELDS", "Sample", "SceneDocument", "SceneRef",
     "StartDocument", "TargetState", "TourDocument", "WEIGHT_FIELDS", "WeightsOverrides", "json_schemas",
 ]
@@ -177,6 +177,10 @@ STATS_FIELDS: dict[str, tuple[str | None, str]] = {
     "legality": (None, "The legality evaluation the search used: on_the_fly or table."),
     "legality_evaluated": (None, "Configurations whose legality was evaluated."),
     "smoothed_segments": (None, "Stretches of the path the smoothing pass replaced by straight segments."),
+    "proof_rounds": (None, "Searches run until the path was proved valid between samples (1: the first path "
+                           "was; 0: no search ran). Optional (older plans lack it)."),
+    "forbidden_moves": (None, "Moves the proof between samples found invalid and forbade the search. Optional "
+                              "(older plans lack it)."),
 }
 _CHOICES = {"queue": ("two_level", "single"), "legality": ("auto", "on_the_fly", "table")}
 
@@ -378,8 +382,14 @@ class SceneRef(_Open):
     sha256: StrictStr = doc_field("SHA-256 (hex) of the scene's normalised document, canonical JSON.")
 
 
+#: :class:`~camtrack.plan.PlanStats` fields added after plans were first written: optional,
+#: their default when absent (older documents lack them).
+OPTIONAL_STATS = frozenset({"proof_rounds", "forbidden_moves"})
+
+
 def _stats_model() -> type[BaseModel]:
-    """The plan's ``stats``: every :class:`~camtrack.plan.PlanStats` field, required."""
+    """The plan's ``stats``: every :class:`~camtrack.plan.PlanStats` field, required but
+    those of :data:`OPTIONAL_STATS`."""
     hints = typing.get_type_hints(PlanStats)
     spec: dict[str, Any] = {}
     for f in dc_fields(PlanStats):
@@ -388,7 +398,7 @@ def _stats_model() -> type[BaseModel]:
             typ: Any = Literal[LEGALITY_USED]  # type: ignore[valid-type]
         else:
             typ = {float: NonNegative, int: Count, str: StrictStr}[hints[f.name]]
-        spec[f.name] = (typ, doc_field(text, unit=unit))
+        spec[f.name] = (typ, doc_field(text, f.default if f.name in OPTIONAL_STATS else ..., unit=unit))
     return create_model("PlanStatsDocument", __base__=_Open, __doc__="Figures of the planning run.", **spec)
 
 

@@ -39,6 +39,8 @@ class PlanStats:
     legality: str = "on_the_fly"
     legality_evaluated: int = 0
     smoothed_segments: int = 0
+    proof_rounds: int = 0
+    forbidden_moves: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

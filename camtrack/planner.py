@@ -19,6 +19,7 @@ from camtrack.params import Params, Weights
 from camtrack.plan import Plan, PlanStats
 from camtrack.scene import Scene
 from camtrack.termination import Termination
+from camtrack.kernels.steps import Forbidden
 from camtrack.tracking import (
     SearchFailure,
     SearchResult,
@@ -29,6 +30,7 @@ from camtrack.tracking import (
     smooth_path,
     view_angles,
 )
+from camtrack.tracking.proof import proved_search
 
 __all__ = ["PLANNERS", "guide_stopped", "legality_mode", "plan_tour", "track", "warm_up"]
 
@@ -55,11 +57,11 @@ def legality_mode(params: Params, planner: str) -> str:
 
 
 def _search(problem: TrackingProblem, planner: str, start: tuple[float, float] | None, deadline: Termination,
-            progress: Callable[[float], None] | None) -> SearchResult:
+            progress: Callable[[float], None] | None, forbidden: Forbidden | None = None) -> SearchResult:
     if planner == "bfp":
         return best_first_search(problem, start=start, queue=problem.params.queue, deadline=deadline,
-                                 progress=progress)
-    return optimal_search(problem, start=start, deadline=deadline, progress=progress)
+                                 progress=progress, forbidden=forbidden)
+    return optimal_search(problem, start=start, deadline=deadline, progress=progress, forbidden=forbidden)
 
 
 def track(
@@ -90,7 +92,9 @@ def track(
     t0 = time.perf_counter()
     mode = legality_mode(params, planner)
     problem = TrackingProblem.build(scene, trajectory, params, weights, legality=mode)
-    res = _search(problem, planner, start, Termination.of(deadline), progress)
+    stop = Termination.of(deadline)
+    res, proof = proved_search(problem, lambda fb: _search(problem, planner, start, stop, progress, fb), start=start,
+                               deadline=stop)
     t1 = time.perf_counter()
     phi, l = res.phi, res.l
     replaced = 0
@@ -117,6 +121,8 @@ def track(
         legality=mode,
         legality_evaluated=problem.validity.counts.evaluated,
         smoothed_segments=replaced,
+        proof_rounds=proof.rounds,
+        forbidden_moves=proof.forbidden,
     )
     return res, camera, stats
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from camtrack.kernels.edges import AMBIGUOUS, BOUNDS, DELTA, LEGAL, SPEED, classify_one, edges_in_box
 from camtrack.kernels.packs import camera_xy, in_range, node_cost
+from camtrack.kernels.steps import Forbidden, distance_dips, forbidden_code, slice_span, step_key
 
 __all__ = ["BFP_EMPTY", "BFP_GOAL", "BFP_NEEDS", "BFP_PAUSED", "SearchOutput", "SearchState", "bfp_kernel",
            "heap_fill", "queue_key"]
@@ -44,6 +45,8 @@ class SearchState(NamedTuple):
         Grid index of a given start (node -1).
     sx, sy : float
         World position of a given start.
+    forbidden : Forbidden
+        Moves proved illegal between samples (:mod:`camtrack.kernels.steps`): skipped.
     """
 
     visited: np.ndarray
@@ -57,6 +60,7 @@ class SearchState(NamedTuple):
     j_s: int
     sx: float
     sy: float
+    forbidden: Forbidden
 
 
 class SearchOutput(NamedTuple):
@@ -143,16 +147,19 @@ def _candidates(kn, i, j, tr, st, node, ci, cj, cx, cy):
 
 
 @nb.njit(cache=True)
-def _admit(heap, two_level, q, kn, nc, c_node, c_code, c_disp, c_f, lim, st, out):
+def _admit(heap, two_level, q, kn, nc, c_node, c_code, c_step, c_f, st, out):
     """Mark the classified candidates of one expansion visited and push the legal ones
-    (parent ``q``) into OPEN; return (cheapest legal node or -1, its cost)."""
+    (parent ``q``) into OPEN; return (cheapest legal node or -1, its cost). A legal
+    candidate whose step from ``q`` is not (``c_step`` > 0: speed, the view distance
+    between samples, a forbidden move) is counted under that reason and not marked
+    visited: another parent may reach it."""
     best = -1
     best_f = np.inf
     for a in range(nc):
         code = c_code[a]
         node = c_node[a]
-        if code == LEGAL and c_disp[a] > lim.max_step:
-            out.reasons[kn, SPEED] += 1  # not marked visited: another parent may reach it
+        if code == LEGAL and c_step[a] > 0:
+            out.reasons[kn, c_step[a]] += 1
             continue
         st.visited[node] = True
         out.reasons[kn, code] += 1
@@ -211,7 +218,8 @@ def bfp_kernel(heap, two_level, budget, tr, lim, c, m, v, v_all, st, out):
     c_cx = np.empty(9)
     c_cy = np.empty(9)
     c_f = np.empty(9)
-    c_disp = np.empty(9)
+    c_step = np.empty(9, np.int64)
+    ss = len(tr.phi) * n_l
     reasons, counters, deepest, need = out.reasons, out.counters, out.deepest, out.need
     done = 0
     while len(heap) > 0:
@@ -222,6 +230,8 @@ def bfp_kernel(heap, two_level, budget, tr, lim, c, m, v, v_all, st, out):
         k, i, j, qx, qy = _position(q, tr, st)
         kn = k + 1
         tx, ty = tr.txy[kn, 0], tr.txy[kn, 1]
+        cell = ss if q == -1 else i * n_l + j
+        lo, hi = slice_span(st.forbidden, k, ss)
         nc, n_oob, bx0, by0, bx1, by1 = _candidates(kn, i, j, tr, st, c_node, c_ci, c_cj, c_cx, c_cy)
         # the view edges any of their cones can meet (the cones lie in this box)
         n_local = 0
@@ -245,7 +255,14 @@ def bfp_kernel(heap, two_level, budget, tr, lim, c, m, v, v_all, st, out):
                 need[n_need] = node
             disp = math.sqrt((cx - qx) ** 2 + (cy - qy) ** 2)
             c_code[a] = code
-            c_disp[a] = disp
+            c_step[a] = 0
+            if disp > lim.max_step:
+                c_step[a] = SPEED
+            elif distance_dips(lim.l_min, tr.txy[k, 0], tr.txy[k, 1], qx, qy, tx, ty, cx, cy):
+                c_step[a] = BOUNDS
+            else:
+                move = (c_ci[a] - i + 1) * 3 + (c_cj[a] - j + 1)
+                c_step[a] = forbidden_code(st.forbidden, lo, hi, step_key(k, cell, move, ss))
             c_f[a] = node_cost(c, kn, n1, phi, l, disp)
         if n_need:
             need[0] = n_need
@@ -255,7 +272,7 @@ def bfp_kernel(heap, two_level, budget, tr, lim, c, m, v, v_all, st, out):
         counters[1] += 1
         reasons[kn, BOUNDS] += n_oob
         counters[2] += nc
-        best, best_f = _admit(heap, two_level, q, kn, nc, c_node, c_code, c_disp, c_f, lim, st, out)
+        best, best_f = _admit(heap, two_level, q, kn, nc, c_node, c_code, c_step, c_f, st, out)
         if best < 0:
             continue
         if kn > deepest[0] or (kn == deepest[0] and best_f < deepest[2]):

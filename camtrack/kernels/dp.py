@@ -12,19 +12,23 @@ import numpy as np
 
 from camtrack.kernels.edges import LEGAL
 from camtrack.kernels.packs import camera_xy, move_cost, view_cost
+from camtrack.kernels.steps import distance_dips, forbidden_code, slice_span, step_key
 
 __all__ = ["dp_block", "dp_slice"]
 
 
 @nb.njit(cache=True, nogil=True)
-def dp_slice(k, c_prev, codes, tr, lim, c, from_start, sx, sy, c_new, back_row):
+def dp_slice(k, c_prev, codes, tr, lim, c, from_start, sx, sy, c_new, back_row, fb):
     """The cost-to-come of slice ``k`` from that of slice ``k - 1``.
 
     ``c_new[t] = min over the 9 moves m of c_prev[source(t, m)] + step_cost(t, m)`` over
     legal targets (``codes[t] == LEGAL``), in-grid sources and moves within the speed bound
-    ``lim.max_step`` (``inf`` if none); ``back_row[t]`` is the first minimising move
-    (moves ordered di, dj in -1, 0, 1). With ``from_start`` every move leaves from the
-    (possibly off-grid) start at (sx, sy).
+    ``lim.max_step`` (``inf`` if none), whose view distance stays at least ``l_min``
+    between the samples (:func:`camtrack.kernels.steps.distance_dips`) and that are not
+    forbidden (``fb``, :class:`camtrack.kernels.steps.Forbidden`); ``back_row[t]`` is the
+    first minimising move (moves ordered di, dj in -1, 0, 1). With ``from_start`` every
+    move leaves from the (possibly off-grid) start at (sx, sy), as cell ``n_phi * n_l`` of
+    the move's key.
 
     Parameters
     ----------
@@ -36,6 +40,7 @@ def dp_slice(k, c_prev, codes, tr, lim, c, from_start, sx, sy, c_new, back_row):
     from_start : bool
     sx, sy : float
     back_row : ndarray of int8, shape (n_phi * n_l,)
+    fb : Forbidden
 
     Returns
     -------
@@ -49,6 +54,8 @@ def dp_slice(k, c_prev, codes, tr, lim, c, from_start, sx, sy, c_new, back_row):
     py = np.empty(n)
     n_reach = 0
     n_trans = 0
+    lo, hi = slice_span(fb, kp, n)
+    gx0, gy0 = tr.txy[kp, 0], tr.txy[kp, 1]
     for i in range(n_phi):
         for j in range(n_l):
             s = i * n_l + j
@@ -83,7 +90,12 @@ def dp_slice(k, c_prev, codes, tr, lim, c, from_start, sx, sy, c_new, back_row):
                             else:
                                 ox, oy = px[s], py[s]
                             disp = math.sqrt((cx - ox) ** 2 + (cy - oy) ** 2)
-                            if disp <= lim.max_step:
+                            ok = disp <= lim.max_step and not distance_dips(
+                                lim.l_min, gx0, gy0, ox, oy, tr.txy[k, 0], tr.txy[k, 1], cx, cy)
+                            if ok and lo < hi:
+                                key = step_key(kp, n if from_start else s, m, n)
+                                ok = forbidden_code(fb, lo, hi, key) == 0
+                            if ok:
                                 cost = cp + (base + move_cost(c, disp))
                                 if cost < best:
                                     best = cost
@@ -95,12 +107,13 @@ def dp_slice(k, c_prev, codes, tr, lim, c, from_start, sx, sy, c_new, back_row):
 
 
 @nb.njit(cache=True, nogil=True)
-def dp_block(k0, k1, c_prev, tables, tr, lim, c, from_start, sx, sy, back, counts):
+def dp_block(k0, k1, c_prev, tables, tr, lim, c, from_start, sx, sy, back, counts, fb):
     """:func:`dp_slice` for slices ``k0 .. k1 - 1`` in one call.
 
     ``tables[b]`` holds the reason codes of slice ``k0 + b``; ``c_prev`` (the cost-to-come
     of slice ``k0 - 1``) is updated in place; ``back[k]`` receives each slice's move codes;
-    ``counts`` = [reachable nodes, transitions] accumulates. ``from_start`` applies to slice 1.
+    ``counts`` = [reachable nodes, transitions] accumulates. ``from_start`` applies to slice 1;
+    ``fb`` are the forbidden moves.
 
     Returns
     -------
@@ -112,7 +125,7 @@ def dp_block(k0, k1, c_prev, tables, tr, lim, c, from_start, sx, sy, back, count
     c_new = np.empty(n)
     for k in range(k0, k1):
         n_reach, n_trans = dp_slice(k, c_prev, tables[k - k0], tr, lim, c, from_start and k == 1, sx, sy, c_new,
-                                    back[k])
+                                    back[k], fb)
         counts[0] += n_reach
         counts[1] += n_trans
         reached = False

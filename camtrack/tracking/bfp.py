@@ -7,10 +7,13 @@ at slice k the 9 neighbours at slice k+1 are phi and l each stepped by -1, 0 or 
 are generated (figure 2); only legal ones enter OPEN, and the first legal configuration
 generated in the last time slice ends the search.
 
-One refinement keeps the search complete over the grid: the speed check depends on the
-parent (the paper sized its grid so that it never fails; with the guide's own motion added
-it can), so a candidate rejected *only* for speed is not marked visited and another parent
-may still reach it. Every other reason is a property of the configuration alone.
+One refinement keeps the search complete over the grid: the checks of the step itself
+depend on the parent -- the speed bound (the paper sized its grid so that it never fails;
+with the guide's own motion added it can), the view distance between the samples (never
+below ``l_min``, :func:`camtrack.kernels.steps.distance_dips`) and the moves
+:mod:`camtrack.tracking.proof` forbade -- so a candidate rejected *only* for its step is
+not marked visited and another parent may still reach it. Every other reason is a property
+of the configuration alone.
 
 OPEN is section 4's two-level list by default: one bucket per time index, a binary heap
 inside each, and FIRST takes the cheapest configuration of the deepest non-empty bucket.
@@ -34,6 +37,7 @@ from numba.typed import List
 
 from camtrack.kernels.bfp import BFP_EMPTY, BFP_NEEDS, BFP_PAUSED, SearchOutput, SearchState, bfp_kernel, heap_fill
 from camtrack.kernels.edges import N_REASONS
+from camtrack.kernels.steps import Forbidden, no_forbidden
 from camtrack.termination import Termination
 from camtrack.tracking.problem import TrackingProblem
 from camtrack.tracking.result import SearchResult, search_failure
@@ -59,6 +63,7 @@ def best_first_search(
     queue: str = "two_level",
     deadline: float | Termination | None = None,
     progress: Callable[[float], None] | None = None,
+    forbidden: Forbidden | None = None,
 ) -> SearchResult:
     """BFP (figure 2) over the problem's space.
 
@@ -74,6 +79,9 @@ def best_first_search(
         search ends with ``status="timeout"``, once cancelled with ``"cancelled"``.
     progress : callable or None
         Called now and then with the fraction of time slices reached.
+    forbidden : Forbidden, optional
+        Moves not to take (:class:`camtrack.kernels.steps.Forbidden`, from
+        :mod:`camtrack.tracking.proof`).
 
     Returns
     -------
@@ -127,7 +135,8 @@ def best_first_search(
 
     tables = checker.slice_tables(0, n_t) if checker.tabulated else np.zeros((1, 1), dtype=np.uint8)
     state = SearchState(visited, parent, np.full(n_t * ss, 255, dtype=np.uint8), tables, bool(checker.tabulated),
-                        cam0x, cam0y, int(i_s), int(j_s), float(sx), float(sy))
+                        cam0x, cam0y, int(i_s), int(j_s), float(sx), float(sy),
+                        no_forbidden() if forbidden is None else forbidden)
     out = SearchOutput(np.zeros((n_t, N_REASONS), dtype=np.int64), np.array([len(heap), 0, generated], dtype=np.int64),
                        np.array([0.0, float(first_node), float("inf")]), np.zeros(10, dtype=np.int64))
     status, goal, stopped = _run(problem, heap, two_level, state, out, Termination.of(deadline), progress)

@@ -55,6 +55,7 @@ from collections.abc import Callable
 import numpy as np
 
 from camtrack.kernels.dp import dp_block
+from camtrack.kernels.steps import Forbidden, no_forbidden
 from camtrack.termination import Termination
 from camtrack.tracking.problem import TrackingProblem
 from camtrack.tracking.result import SearchResult, search_failure
@@ -74,6 +75,7 @@ def optimal_search(
     deadline: float | Termination | None = None,
     progress: Callable[[float], None] | None = None,
     block: int | None = None,
+    forbidden: Forbidden | None = None,
 ) -> SearchResult:
     """Minimum-cost tracking path over BFP's grid, by forward dynamic programming.
 
@@ -93,6 +95,9 @@ def optimal_search(
         Slices whose legality tables are computed and whose DP steps run together (the
         termination is checked between blocks); default: about 50,000 nodes' worth, at
         most 64 slices, so a block takes a few milliseconds.
+    forbidden : Forbidden, optional
+        Moves not to take (:class:`camtrack.kernels.steps.Forbidden`, from
+        :mod:`camtrack.tracking.proof`).
 
     Returns
     -------
@@ -127,7 +132,8 @@ def optimal_search(
     back = np.zeros((n_t, n), dtype=np.int8)
     counts = np.array([0, 1], dtype=np.int64)  # reachable nodes processed, transitions evaluated
     k_done = 0  # last slice whose cost-to-come is known
-    args = (problem.track, problem.limits, problem.costs, start is not None, sx, sy, back, counts)
+    fb = no_forbidden() if forbidden is None else forbidden
+    args = (problem.track, problem.limits, problem.costs, start is not None, sx, sy, back, counts, fb)
     stop = Termination.of(deadline)
     for k0 in range(1, n_t, block):
         reason = stop.reason()

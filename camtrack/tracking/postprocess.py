@@ -2,10 +2,14 @@
 
 1. :func:`smooth_path` replaces stretches of the path with straight segments in
    (t, phi, l) wherever every sample on the segment stays legal (speed included) and the
-   accumulated cost drops. It is a separate step that keeps the path valid.
+   accumulated cost drops. It is a separate step that keeps the path valid: the changed
+   steps are proved between samples (:func:`camtrack.tracking.proof.revert_unproved`) and
+   a stretch whose steps are not goes back to the proved path.
 2. :func:`view_angles` unlocks the view angle, locked during the search: the camera does
    not rotate unless the target is about to leave the view cone, and then by the least
-   rotation that keeps it on the cone's edge.
+   rotation that keeps it on the cone's edge -- an edge drawn in by how far the guide's
+   bearing strays from linear between samples, so that the heading, turning linearly in
+   time between samples, keeps the guide in the cone at every instant.
 """
 
 from __future__ import annotations
@@ -17,6 +21,8 @@ import numpy as np
 from camtrack.geometry import wrap_angle
 from camtrack.kernels.smooth import SMOOTH_UNDECIDED, SMOOTH_WORSE, segment_try, smooth_run
 from camtrack.tracking.problem import TrackingProblem
+from camtrack.tracking.proof import revert_unproved
+from camtrack.validate.motion import bearing_chord_error
 from camtrack.tracking.validity import Reason
 
 __all__ = ["smooth_path", "view_angles"]
@@ -31,7 +37,9 @@ def smooth_path(problem: TrackingProblem, phi: np.ndarray, l: np.ndarray, *,
     replaces samples ``a+1 .. b-1`` and the anchor moves to ``b``. Endpoints never move,
     so the cost outside the segment is unchanged and the total never rises. Each attempt
     runs compiled (:func:`camtrack.kernels.smooth.segment_try`); one that meets a sample
-    at a decision boundary is redone exactly with shapely.
+    at a decision boundary is redone exactly with shapely. At the end every changed step
+    is proved between samples; a replaced stretch with a step that is not goes back to
+    the given path (proved by the search).
 
     Parameters
     ----------
@@ -42,10 +50,18 @@ def smooth_path(problem: TrackingProblem, phi: np.ndarray, l: np.ndarray, *,
     -------
     phi, l : ndarray, shape (N,)
     replaced : int
-        Number of segments replaced.
+        Number of segments replaced (and kept).
     """
-    phi = np.array(phi, dtype=float)
-    l = np.array(l, dtype=float)
+    raw_phi = np.array(phi, dtype=float)
+    raw_l = np.array(l, dtype=float)
+    phi, l, replaced = _smooth(problem, raw_phi.copy(), raw_l.copy(), max_window)
+    phi, l, reverted = revert_unproved(problem, raw_phi, raw_l, phi, l)
+    return phi, l, max(0, replaced - reverted)
+
+
+def _smooth(problem: TrackingProblem, phi: np.ndarray, l: np.ndarray, max_window: int
+            ) -> tuple[np.ndarray, np.ndarray, int]:
+    """:func:`smooth_path` at the samples, in place."""
     n = len(phi)
     if n < 3:
         return phi, l, 0
@@ -131,10 +147,16 @@ def view_angles(cam_xy: np.ndarray, target_xy: np.ndarray, fov_half_angle: float
                 initial_heading: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Camera headings that rotate only when the target would leave the view cone.
 
-    The heading starts on the target (view angle 0) unless ``initial_heading`` is given.
-    At each later sample, if the target's bearing is within ``fov_half_angle`` of the
-    current heading the camera keeps it; otherwise it turns by the least rotation that
-    puts the target on the cone's edge (a hair inside, so the exact check holds).
+    The heading starts on the target (view angle 0) unless ``initial_heading`` is given
+    (kept when the target is within ``fov_half_angle`` of it). At each later sample ``k``,
+    if the target's bearing is within ``e_k`` of the current heading the camera keeps it;
+    otherwise it turns by the least rotation that puts the target on that edge (a hair
+    inside). ``e_k = fov_half_angle - max(err_(k-1), err_k)``, where ``err`` is how far the
+    bearing strays from linear in time over an interval
+    (:func:`camtrack.validate.motion.bearing_chord_error`): the heading turns linearly in
+    time between samples (the shorter arc), so the view angle between samples ``k`` and
+    ``k + 1`` stays within ``max(|view_angle_k|, |view_angle_(k+1)|) + err_k <=
+    fov_half_angle`` at every instant.
 
     Parameters
     ----------
@@ -153,7 +175,10 @@ def view_angles(cam_xy: np.ndarray, target_xy: np.ndarray, fov_half_angle: float
     bearing = np.arctan2(d[:, 1], d[:, 0])
     n = len(bearing)
     heading = np.empty(n)
-    edge = fov_half_angle * (1 - 1e-9)
+    err = np.nan_to_num(bearing_chord_error(cam_xy - target_xy), nan=0.0)
+    stray = np.maximum(np.concatenate([[0.0], err]), np.concatenate([err, [0.0]])) if n > 1 else np.zeros(n)
+    edges = np.maximum(fov_half_angle - stray, 0.0) * (1 - 1e-9)
+    edges[:1] = fov_half_angle * (1 - 1e-9)  # a given initial heading is kept if the target is in view
     h = float(bearing[0]) if initial_heading is None else float(initial_heading)
     if abs(wrap_angle(h - bearing[0])) > fov_half_angle:
         h = float(bearing[0])
@@ -161,9 +186,10 @@ def view_angles(cam_xy: np.ndarray, target_xy: np.ndarray, fov_half_angle: float
     for k in range(n):
         b = float(bearing[k])
         va = (h - b + math.pi) % two_pi - math.pi
-        if va > fov_half_angle:
+        edge = float(edges[k])
+        if va > edge:
             h = b + edge
-        elif va < -fov_half_angle:
+        elif va < -edge:
             h = b - edge
         heading[k] = h
     heading = wrap_angle(heading)

@@ -32,7 +32,7 @@ of the sub-interval, so the bisection converges fast.)
 
 **The method** (``cone_interval_violations``), per interval ``k`` and view-blocking obstacle:
 
-1. the exact cones at the samples (the interval's ends): a hit is a violation at that end;
+1. the exact cones at the interval's ends (its samples): a hit is a violation at that end;
 2. otherwise the enclosure of ``[0, 1]``; clear (distance > ``eps + CONE_TOL``) proves it;
 3. otherwise bisect: at the midpoint the interpolated poses are exact and the exact cone
    (shapely, touching counts) is checked; a hit is a violation at that instant; each half
@@ -98,13 +98,16 @@ def _unproved(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, j: np.nda
     return (shapely.distance(h1, geoms[j]) <= lim) | (shapely.distance(h2, geoms[j]) <= lim) | ~np.isfinite(eps)
 
 
-def _sample_hits(mo: Motion, index: Pieces, width: float) -> tuple[np.ndarray, np.ndarray]:
-    """(sample, obstacle) pairs of exact sample cones that meet an obstacle."""
-    g = np.vstack([mo.g0, mo.g1[-1:]])
-    c = np.vstack([mo.c0, mo.c1[-1:]])
-    tri = cone_triangles(c, g, width)
-    polys = shapely.polygons(np.concatenate([tri, tri[:, :1]], axis=1))
-    return index.query(polys, "intersects")
+def _end_hits(mo: Motion, index: Pieces, width: float) -> list[tuple[int, float, int]]:
+    """(interval, tau, obstacle) of the exact cones at the intervals' ends (tau 0 and 1) that
+    meet an obstacle. Each interval's own ends, so the intervals need not be consecutive."""
+    out = []
+    for tau, g, c in ((0.0, mo.g0, mo.c0), (1.0, mo.g1, mo.c1)):
+        tri = cone_triangles(c, g, width)
+        polys = shapely.polygons(np.concatenate([tri, tri[:, :1]], axis=1))
+        k, j = index.query(polys, "intersects")
+        out += [(kk, tau, jj) for kk, jj in zip(k.tolist(), j.tolist())]
+    return out
 
 
 def cone_interval_violations(scene: Scene, mo: Motion, width: float, out: list[Violation], *,
@@ -118,10 +121,9 @@ def cone_interval_violations(scene: Scene, mo: Motion, width: float, out: list[V
     index = pieces(scene, "view")
     geoms = index.geoms
     found: dict[int, tuple[float, str]] = {}  # k * nv + j -> (tau, "hit" | "depth" | "pieces")
-    for s, j in zip(*(x.tolist() for x in _sample_hits(mo, index, width))):
-        for k, tau in ((s, 0.0), (s - 1, 1.0)):
-            if 0 <= k < mo.m and (k * nv + j not in found or found[k * nv + j][0] > tau):
-                found[k * nv + j] = (tau, "hit")
+    for k, tau, j in _end_hits(mo, index, width):
+        if k * nv + j not in found or found[k * nv + j][0] > tau:
+            found[k * nv + j] = (tau, "hit")
     # level 0: the enclosures of whole intervals, queried against every obstacle at once
     ks = np.arange(mo.m)
     h1, h2, eps = _enclosures(mo, ks, np.zeros(mo.m), np.ones(mo.m), width)

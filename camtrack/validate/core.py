@@ -8,16 +8,20 @@ instant between the samples. The limits are the caller's, not the plan's, when g
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from camtrack.params import Params
-from camtrack.plan import Plan
 from camtrack.scene import Scene
 from camtrack.validate import samples as sc
 from camtrack.validate.cone import CONE_DEPTH, cone_interval_violations
 from camtrack.validate.interim import caller_is_sample_only
 from camtrack.validate.motion import Motion, capsule_violations, range_interval_violations, speed_interval_violations
 from camtrack.validate.report import ValidationReport, Violation
+
+if TYPE_CHECKING:  # the planners' proof (camtrack.tracking.proof) uses this package; camtrack.plan uses them
+    from camtrack.plan import Plan
 
 __all__ = ["interval_violations", "limits_violations", "validate_plan"]
 

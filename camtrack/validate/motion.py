@@ -33,7 +33,7 @@ The speed is constant within an interval: the chord over the interval's duration
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import shapely
@@ -45,7 +45,8 @@ from camtrack.validate.pieces import pieces
 from camtrack.validate.report import Violation
 from camtrack.validate.samples import TOL
 
-__all__ = ["Motion", "capsule_violations", "range_interval_violations", "speed_interval_violations"]
+__all__ = ["Motion", "bearing_chord_error", "capsule_violations", "range_interval_violations",
+           "speed_interval_violations"]
 
 
 @dataclass(frozen=True)
@@ -97,6 +98,10 @@ class Motion:
     def m(self) -> int:
         return len(self.t0)
 
+    def subset(self, k: np.ndarray) -> Motion:
+        """Intervals ``k`` alone, in that order (the checks treat each interval on its own)."""
+        return Motion(*(getattr(self, f.name)[k] for f in fields(self)))
+
     def at(self, k: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Guide and camera positions (each (n, 2)) of intervals ``k`` at fractions ``tau``."""
         w = np.asarray(tau, dtype=float)[:, None]
@@ -145,6 +150,31 @@ def _extremes(mo: Motion, f0: np.ndarray, a: np.ndarray, b: float) -> tuple[np.n
         ok = ~np.isnan(taus[:, j])
         vals[ok, j] = f0[ok] + a[ok] * taus[ok, j] + b * mo.sweep(k[ok], taus[ok, j])
     return taus, vals
+
+
+def bearing_chord_error(d: np.ndarray) -> np.ndarray:
+    """How far the direction of ``D(tau)`` strays from linear in time, per interval.
+
+    For camera-guide vectors ``d`` (N, 2) at the samples, interval ``k``'s largest
+    ``|sigma(tau) - tau sigma(1)|`` over ``tau`` in [0, 1] (exact, by the extremes of the
+    module docstring; radians). A heading that turns linearly in time from ``h_k`` to
+    ``h_(k+1)`` keeps the view angle within ``max(|view_angle_k|, |view_angle_(k+1)|)`` plus
+    this much. NaN where ``D`` passes through 0 (no direction).
+
+    Returns
+    -------
+    ndarray, shape (N - 1,)
+    """
+    d = np.asarray(d, dtype=float).reshape(-1, 2)
+    m = max(len(d) - 1, 0)
+    z, z2 = np.zeros(m), np.zeros((m, 2))
+    mo = Motion(z, np.ones(m), z2, z2, d[:-1], d[1:], d[:-1], np.diff(d, axis=0), z, z, z, z)
+    sigma1 = mo.sweep(np.arange(m), np.ones(m))
+    _, vals = _extremes(mo, z, -sigma1, 1.0)
+    with np.errstate(invalid="ignore"):
+        err = np.nanmax(np.abs(vals), axis=1) if m else np.zeros(0)
+    dmin, _ = mo.distance_min(np.arange(m), z, np.ones(m))
+    return np.where(dmin > TOL, err, np.nan)
 
 
 def _report(out: list[Violation], mo: Motion, check: str, k: np.ndarray, tau: np.ndarray, messages) -> None:

@@ -1,0 +1,99 @@
+"""Steps between time slices in the compiled searches: forbidden moves and the view distance
+between samples.
+
+A *move* leaves a grid cell of slice ``k`` for one of its 9 neighbours in slice ``k + 1``.
+:mod:`camtrack.tracking.proof` proves the moves of a found path exactly between samples
+and forbids the ones that fail; the searches (:mod:`camtrack.kernels.bfp`,
+:mod:`camtrack.kernels.dp`) then skip them. A move is named by one ``int64`` key,
+:func:`step_key`; the forbidden ones are a sorted array of keys (:class:`Forbidden`),
+looked up by binary search.
+
+:func:`distance_dips` is the one check between samples cheap enough to make on every
+generated move: under linear interpolation the camera-guide vector ``D(tau)`` is linear,
+so the view distance ``|D(tau)|`` has a closed-form minimum (the chord of a circle passes
+inside it: two samples at ``l_min`` with a turn between them dip below ``l_min``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba as nb
+import numpy as np
+
+__all__ = ["DIP_TOL", "Forbidden", "distance_dips", "forbidden_code", "no_forbidden", "slice_span", "step_key",
+           "step_keys"]
+
+#: How far below ``l_min`` the searches let the view distance fall between samples: a tenth
+#: of the validator's tolerance, so that what they admit the validator accepts.
+DIP_TOL = 1e-10
+
+
+class Forbidden(NamedTuple):
+    """Forbidden moves.
+
+    Attributes
+    ----------
+    keys : ndarray of int64, shape (F,)
+        Sorted, unique :func:`step_key` values.
+    codes : ndarray of int64, shape (F,)
+        The reason code (:mod:`camtrack.kernels.edges`) each move was forbidden for.
+    """
+
+    keys: np.ndarray
+    codes: np.ndarray
+
+
+def no_forbidden() -> Forbidden:
+    """The empty set of forbidden moves."""
+    return Forbidden(np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
+
+
+@nb.njit(cache=True, inline="always")
+def step_key(k, cell, move, ss):
+    """The key of the move ``move`` (``(di + 1) * 3 + (dj + 1)``) from cell ``cell``
+    (``i * n_l + j``; ``ss`` = cells per slice: a given, possibly off-grid, start) of slice
+    ``k``. Keys increase with ``k``, then the cell, then the move."""
+    return (k * (ss + 1) + cell) * 9 + move
+
+
+@nb.njit(cache=True)
+def step_keys(k, cell, move, ss):
+    """:func:`step_key` of arrays ``k``, ``cell``, ``move`` (int64)."""
+    out = np.empty(len(k), np.int64)
+    for a in range(len(k)):
+        out[a] = step_key(k[a], cell[a], move[a], ss)
+    return out
+
+
+@nb.njit(cache=True, inline="always")
+def slice_span(fb, k, ss):
+    """The index range ``[lo, hi)`` of ``fb.keys`` of moves leaving slice ``k``."""
+    lo = np.searchsorted(fb.keys, step_key(k, 0, 0, ss))
+    hi = np.searchsorted(fb.keys, step_key(k + 1, 0, 0, ss))
+    return lo, hi
+
+
+@nb.njit(cache=True, inline="always")
+def forbidden_code(fb, lo, hi, key):
+    """The reason code of ``key`` if it is among ``fb.keys[lo:hi]``, else 0."""
+    if lo >= hi:
+        return 0
+    a = lo + np.searchsorted(fb.keys[lo:hi], key)
+    if a < hi and fb.keys[a] == key:
+        return fb.codes[a]
+    return 0
+
+
+@nb.njit(cache=True, inline="always")
+def distance_dips(l_min, gx0, gy0, cx0, cy0, gx1, gy1, cx1, cy1):
+    """Whether the view distance falls below ``l_min - DIP_TOL`` at some instant of a step
+    from camera (cx0, cy0) / guide (gx0, gy0) to (cx1, cy1) / (gx1, gy1), both linear."""
+    dx, dy = cx0 - gx0, cy0 - gy0
+    vx, vy = (cx1 - gx1) - dx, (cy1 - gy1) - dy
+    qa = vx * vx + vy * vy
+    tau = 0.0
+    if qa > 0:
+        tau = min(1.0, max(0.0, -(dx * vx + dy * vy) / qa))
+    return math.hypot(dx + tau * vx, dy + tau * vy) < l_min - DIP_TOL

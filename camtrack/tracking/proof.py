@@ -1,0 +1,314 @@
+"""Lazy proofs: a found path's steps checked exactly between samples, failing moves forbidden
+and the search run again (as in lazy PRM, and OMPL's lazy motion checks: a motion check is
+its own step).
+
+The searches (:mod:`camtrack.tracking.bfp`, :mod:`camtrack.tracking.optimal`) decide
+configurations at the samples, the speed bound and the view distance between samples
+(:func:`camtrack.kernels.steps.distance_dips`); what they do not see is the rest of the
+motion between samples. :func:`proved_search` proves each step ``k -> k+1`` of the path a
+search returns with the exact continuous validator (:mod:`camtrack.validate.motion`,
+:mod:`camtrack.validate.cone`) under the plan's linear interpolation:
+
+- the swept camera disc inside the bounds and clear of every motion-blocking obstacle;
+- the visibility cone (camera to the guide's must-see segment) clear of every view-blocking
+  obstacle at every instant;
+- the view distance and tracking direction within their ranges at every instant;
+- the speed bound (the chord).
+
+The view angle is not the search's (the camera's heading is set after it,
+:func:`camtrack.tracking.postprocess.view_angles`, which keeps it within the cone between
+samples), nor is the guide's own motion.
+
+A step that fails becomes a *forbidden move* (time index, cell, move; one ``int64`` key,
+:func:`camtrack.kernels.steps.step_key`) and the search runs again without it, until the
+path is proved or the search reports no path. Forbidding only moves proved to fail keeps
+the search's answers true: ``infeasible`` then means that no path of the grid is valid
+between samples. Each step is proved once (:class:`StepProver` remembers the answers), and
+only the returned paths' steps are proved, never every generated move. A path that is not
+``ok`` (infeasible, timeout) is cut at its first unprovable step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from camtrack.kernels.edges import BOUNDS, COLLISION, OCCLUSION, SPEED
+from camtrack.kernels.steps import Forbidden, step_keys
+from camtrack.termination import Termination
+from camtrack.tracking.problem import TrackingProblem
+from camtrack.tracking.result import SearchResult, search_failure
+from camtrack.tracking.validity import REASONS
+from camtrack.validate.cone import cone_interval_violations
+from camtrack.validate.motion import (Motion, capsule_violations, range_interval_violations,
+                                      speed_interval_violations)
+
+__all__ = ["MAX_ROUNDS", "ProofStats", "StepProver", "move_codes", "proved_search", "revert_unproved", "step_codes"]
+
+#: Most searches of one plan (the first and its re-runs) before the proof gives up.
+MAX_ROUNDS = 256
+
+#: The reason code (:mod:`camtrack.kernels.edges`) of each check of the validator.
+_CODE = {"bounds": BOUNDS, "distance": BOUNDS, "direction": BOUNDS, "collision": COLLISION,
+         "occlusion": OCCLUSION, "speed": SPEED}
+
+
+@dataclass
+class ProofStats:
+    """What proving a search's path took.
+
+    Attributes
+    ----------
+    rounds : int
+        Searches run (1: the first path was proved).
+    forbidden : int
+        Moves forbidden.
+    proved : int
+        Distinct steps checked exactly.
+    """
+
+    rounds: int = 0
+    forbidden: int = 0
+    proved: int = 0
+
+
+def step_codes(problem: TrackingProblem, phi: np.ndarray, l: np.ndarray, steps: np.ndarray | None = None
+               ) -> np.ndarray:
+    """Exact verdicts on steps of a path (any values, on the grid or not) between samples.
+
+    Parameters
+    ----------
+    problem : TrackingProblem
+    phi, l : ndarray, shape (M,)
+        The path from slice 0.
+    steps : ndarray of int, optional
+        The steps ``k`` (``k -> k + 1``) to check; default all ``M - 1``.
+
+    Returns
+    -------
+    ndarray of int64
+        Per step: see :func:`move_codes`.
+    """
+    ks = np.arange(max(len(phi) - 1, 0)) if steps is None else np.asarray(steps, dtype=np.int64)
+    return move_codes(problem, ks, phi[ks], l[ks], phi[ks + 1], l[ks + 1])
+
+
+def move_codes(problem: TrackingProblem, k: np.ndarray, phi0: np.ndarray, l0: np.ndarray, phi1: np.ndarray,
+               l1: np.ndarray) -> np.ndarray:
+    """Exact verdicts on moves from ``(k, phi0, l0)`` to ``(k + 1, phi1, l1)`` between samples.
+
+    Returns
+    -------
+    ndarray of int64
+        Per move: 0 when proved, else the reason code of its first failing check (bounds
+        for the ranges, collision, occlusion, speed).
+    """
+    m = len(k)
+    if m == 0:
+        return np.zeros(0, dtype=np.int64)
+    p, tr = problem.params, problem.trajectory
+    kk = np.column_stack([k, k + 1]).reshape(-1)  # samples a0, b0, a1, b1, ...: intervals 0, 2, 4, ... are the moves
+    phi = np.column_stack([phi0, phi1]).reshape(-1)
+    l = np.column_stack([l0, l1]).reshape(-1)
+    cam = problem.space.camera_xy(kk, phi, l)
+    d = tr.xy[kk] - cam
+    heading = np.arctan2(d[:, 1], d[:, 0])  # the view angle is not proved here: keep it 0
+    camera = np.column_stack([cam, heading, phi, l, np.zeros(2 * m)])
+    target = np.column_stack([tr.xy[kk], tr.theta[kk]])
+    mo = Motion.from_arrays(tr.t[kk], target, camera).subset(np.arange(0, 2 * m, 2))
+    out: list = []
+    capsule_violations(problem.scene, mo, "camera", p.camera_radius, out)
+    cone_interval_violations(problem.scene, mo, p.must_see_width, out)
+    range_interval_violations(mo, p, out)
+    speed_interval_violations(mo, p, out)
+    codes = np.zeros(m, dtype=np.int64)
+    for v in out:
+        code = _CODE.get(v.check)
+        if code is not None and codes[v.interval] == 0:
+            codes[v.interval] = code
+    return codes
+
+
+class StepProver:
+    """Proves moves of the grid, each move once.
+
+    Parameters
+    ----------
+    problem : TrackingProblem
+    start : (phi, l) or None
+        The search's given start (its first step leaves from it, cell ``n_phi * n_l`` of a
+        key), or None.
+    """
+
+    def __init__(self, problem: TrackingProblem, start: tuple[float, float] | None) -> None:
+        self.problem = problem
+        self.start = start
+        self.known: dict[int, int] = {}
+
+    def cells(self, phi: np.ndarray, l: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Grid indices (i, j) of a grid path's samples (sample 0 of a given start: its
+        nearest node, as the searches take it)."""
+        space = self.problem.space
+        dl = space.l[1] - space.l[0] if space.n_l > 1 else 1.0
+        i = np.clip(np.rint((phi - space.phi[0]) / space.params.dphi), 0, space.n_phi - 1).astype(np.int64)
+        j = np.clip(np.rint((l - space.l[0]) / dl), 0, space.n_l - 1).astype(np.int64)
+        if self.start is not None and len(i):
+            i[0], j[0] = space.nearest_index(float(self.start[0]), float(self.start[1]))
+        return i, j
+
+    def prove(self, k: np.ndarray, i0: np.ndarray, j0: np.ndarray, i1: np.ndarray, j1: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """(keys, verdicts) of the moves from (k, i0, j0) to (k + 1, i1, j1) (k = 0 from a given
+        start leaves from the start), proving those not proved before (:func:`move_codes`)."""
+        space = self.problem.space
+        at_start = (k == 0) if self.start is not None else np.zeros(len(k), dtype=bool)
+        cell = np.where(at_start, space.slice_size, i0 * space.n_l + j0)
+        keys = step_keys(k, cell, (i1 - i0 + 1) * 3 + (j1 - j0 + 1), space.slice_size)
+        fresh = np.fromiter((q not in self.known for q in keys.tolist()), dtype=bool, count=len(keys))
+        idx = np.nonzero(fresh)[0]
+        idx = idx[np.unique(keys[idx], return_index=True)[1]]  # each fresh move once
+        if len(idx):
+            phi0, l0 = space.phi[i0[idx]], space.l[j0[idx]]
+            if self.start is not None:
+                phi0 = np.where(at_start[idx], float(self.start[0]), phi0)
+                l0 = np.where(at_start[idx], float(self.start[1]), l0)
+            got = move_codes(self.problem, k[idx], phi0, l0, space.phi[i1[idx]], space.l[j1[idx]])
+            self.known.update(zip(keys[idx].tolist(), got.tolist()))
+        return keys, np.fromiter((self.known[q] for q in keys.tolist()), dtype=np.int64, count=len(keys))
+
+    def path(self, phi: np.ndarray, l: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(keys, verdicts) of every step of a grid path."""
+        i, j = self.cells(phi, l)
+        n = len(i)
+        return self.prove(np.arange(max(n - 1, 0), dtype=np.int64), i[:-1], j[:-1], i[1:], j[1:])
+
+    def around(self, phi: np.ndarray, l: np.ndarray, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(keys, verdicts) of every move from the cells around each failed step's first cell
+        (its 3 x 3 neighbourhood; a given start: the start's moves): the moves a search
+        tries next. Proving them with the failure saves rounds."""
+        space = self.problem.space
+        i, j = self.cells(phi, l)
+        off = np.arange(-1, 2)
+        di, dj, ei, ej = (g.reshape(-1) for g in np.meshgrid(off, off, off, off, indexing="ij"))
+        k = np.repeat(steps, len(di))
+        i0 = np.repeat(i[steps], len(di)) + np.tile(di, len(steps))
+        j0 = np.repeat(j[steps], len(di)) + np.tile(dj, len(steps))
+        if self.start is not None:  # from the start: only its own moves
+            own = (k != 0) | ((np.tile(di, len(steps)) == 0) & (np.tile(dj, len(steps)) == 0))
+            k, i0, j0 = k[own], i0[own], j0[own]
+            eo = (np.tile(ei, len(steps))[own], np.tile(ej, len(steps))[own])
+        else:
+            eo = (np.tile(ei, len(steps)), np.tile(ej, len(steps)))
+        i1, j1 = i0 + eo[0], j0 + eo[1]
+        inside = ((i0 >= 0) & (i0 < space.n_phi) & (j0 >= 0) & (j0 < space.n_l) & (i1 >= 0) & (i1 < space.n_phi)
+                  & (j1 >= 0) & (j1 < space.n_l))
+        return self.prove(k[inside], i0[inside], j0[inside], i1[inside], j1[inside])
+
+
+def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None], SearchResult], *,
+                  start: tuple[float, float] | None = None, deadline: Termination | None = None,
+                  max_rounds: int = MAX_ROUNDS) -> tuple[SearchResult, ProofStats]:
+    """Run ``search`` until the path it returns is proved between samples.
+
+    Parameters
+    ----------
+    problem : TrackingProblem
+    search : callable
+        ``search(forbidden)`` runs the planner with these forbidden moves (None: none).
+    start : (phi, l) or None
+        The start given to the search.
+    deadline : Termination, optional
+        Checked between rounds: then the proved prefix, ``timeout`` or ``cancelled``.
+    max_rounds : int
+        Searches at most; past them the proved prefix, ``infeasible``, says so.
+
+    Returns
+    -------
+    SearchResult
+        The proved path (``expanded`` and ``generated`` summed over the rounds); not ``ok``:
+        the search's answer with its path cut at the first unprovable step.
+    ProofStats
+    """
+    stop = Termination.of(deadline)
+    prover = StepProver(problem, start)
+    banned: dict[int, int] = {}
+    stats = ProofStats()
+    expanded = generated = 0
+    fb = None
+    while True:
+        res = search(fb)
+        stats.rounds += 1
+        expanded += res.expanded
+        generated += res.generated
+        keys, codes = prover.path(res.phi, res.l)
+        bad = np.nonzero(codes)[0]
+        res = replace(res, expanded=expanded, generated=generated)
+        stats.proved = len(prover.known)
+        if len(bad) == 0:
+            return res, stats
+        if res.status != "ok":
+            return _cut(res, int(bad[0])), stats
+        banned.update(zip(keys[bad].tolist(), codes[bad].tolist()))
+        near_keys, near_codes = prover.around(res.phi, res.l, bad)
+        fails = near_codes != 0
+        banned.update(zip(near_keys[fails].tolist(), near_codes[fails].tolist()))
+        stats.proved = len(prover.known)
+        stats.forbidden = len(banned)
+        why = stop.reason() or ("rounds" if stats.rounds >= max_rounds else None)
+        if why is not None:
+            return _gave_up(problem, res, int(bad[0]), int(codes[bad[0]]), why, stats.rounds), stats
+        order = sorted(banned)
+        fb = Forbidden(np.asarray(order, dtype=np.int64), np.asarray([banned[k] for k in order], dtype=np.int64))
+
+
+def _cut(res: SearchResult, k: int) -> SearchResult:
+    """``res`` with its path ending at sample ``k`` (step ``k`` could not be proved)."""
+    return replace(res, phi=res.phi[: k + 1].copy(), l=res.l[: k + 1].copy())
+
+
+def _gave_up(problem: TrackingProblem, res: SearchResult, k: int, code: int, why: str, rounds: int) -> SearchResult:
+    """The proved prefix of an ``ok`` path whose step ``k`` failed, when no more rounds run."""
+    reasons = {name: 0 for name in REASONS}
+    reasons[REASONS[code - 1]] = 1
+    status = "infeasible" if why == "rounds" else why
+    fail = search_failure(problem.space, status, k + 1, reasons, reached=k)
+    if why == "rounds":
+        fail = replace(fail, message=f"no path proved valid between samples in {rounds} search rounds: the step "
+                                     f"from time step {k} to {k + 1} (t = {fail.t:.2f} s) is not, "
+                                     f"{REASONS[code - 1]}")
+    return replace(_cut(res, k), status=status, failure=fail)
+
+
+def revert_unproved(problem: TrackingProblem, raw_phi: np.ndarray, raw_l: np.ndarray, phi: np.ndarray,
+                    l: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Undo the changes of a proved path that break its proof between samples.
+
+    ``phi, l`` is ``raw_phi, raw_l`` (proved) with some samples changed (smoothing). Every
+    step touching a changed sample is proved; each maximal run of changed samples next to a
+    failing step goes back to the raw path, whose steps are proved.
+
+    Returns
+    -------
+    phi, l : ndarray
+    reverted : int
+        Runs put back.
+    """
+    changed = (phi != raw_phi) | (l != raw_l)
+    n = len(phi)
+    if n < 2 or not changed.any():
+        return phi, l, 0
+    touch = np.nonzero(changed[:-1] | changed[1:])[0]
+    bad = touch[step_codes(problem, phi, l, touch) != 0]
+    if len(bad) == 0:
+        return phi, l, 0
+    phi, l = phi.copy(), l.copy()
+    edges = np.diff(np.concatenate([[0], changed.astype(np.int8), [0]]))
+    runs = list(zip(np.nonzero(edges == 1)[0].tolist(), (np.nonzero(edges == -1)[0] - 1).tolist()))
+    reverted = 0
+    for a, b in runs:  # samples a..b changed: steps a-1 .. b touch them
+        if np.any((bad >= a - 1) & (bad <= b)):
+            phi[a : b + 1], l[a : b + 1] = raw_phi[a : b + 1], raw_l[a : b + 1]
+            reverted += 1
+    return phi, l, reverted
