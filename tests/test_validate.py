@@ -18,7 +18,6 @@ import pytest
 from camtrack import Params, Plan, PlanStats, Scene, Weights
 from camtrack.geometry import wrap_angle
 from camtrack.validate import ValidationReport, Violation, interval_violations, validate_plan
-from camtrack.validate.interim import SAMPLE_ONLY_CALLERS, SAMPLE_ONLY_TESTS
 
 from helpers import box
 
@@ -375,21 +374,10 @@ def test_violation_and_report_stay_compatible():
     assert r.ok and r.summary().startswith("valid: 5 samples")
 
 
-def test_interim_lists_are_named_and_the_sample_only_option_misses_what_is_between():
-    """INTERIM (remove with camtrack/validate/interim.py): the old sample-only checks are
-    reachable with ``continuous=False``; they miss the pillar between the samples."""
-    assert all(":" in c for c in SAMPLE_ONLY_CALLERS) and all("::" in t for t in SAMPLE_ONLY_TESTS)
+def test_the_sample_only_option_misses_what_is_between():
+    """``continuous=False`` makes the checks at the samples only, and says so; they miss the
+    pillar between the samples that the default (continuous) checks find."""
     sc = make_scene(box("pillar", 40.9, 54.0, 41.1, 56.0, blocks="view"))
     old = validate_plan(sc, _pillar_plan(sc), continuous=False)
     assert old.ok and not old.continuous and "at the samples only" in old.summary()
     assert not validate_plan(sc, _pillar_plan(sc)).ok
-
-
-def test_interim_tests_are_recognised_by_their_node_id(monkeypatch):
-    """INTERIM (remove with camtrack/validate/interim.py)."""
-    sc = make_scene(box("pillar", 40.9, 54.0, 41.1, 56.0, blocks="view"))
-    listed = sorted(SAMPLE_ONLY_TESTS)[0]
-    monkeypatch.setenv("PYTEST_CURRENT_TEST", f"{listed}[case-1] (call)")
-    assert not validate_plan(sc, _pillar_plan(sc)).continuous
-    monkeypatch.setenv("PYTEST_CURRENT_TEST", f"{listed}_not_listed (call)")
-    assert validate_plan(sc, _pillar_plan(sc)).continuous

@@ -14,9 +14,9 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from camtrack.kernels.edges import AMBIGUOUS, BOUNDS, DELTA, LEGAL, SPEED, classify_one, edges_in_box
+from camtrack.kernels.edges import AMBIGUOUS, BOUNDS, COLLISION, DELTA, LEGAL, SPEED, classify_one, edges_in_box
 from camtrack.kernels.packs import camera_xy, in_range, node_cost
-from camtrack.kernels.steps import Forbidden, distance_dips, forbidden_code, slice_span, step_key
+from camtrack.kernels.steps import Forbidden, capsule_hits, distance_dips, forbidden_code, slice_span, step_key
 
 __all__ = ["BFP_EMPTY", "BFP_GOAL", "BFP_NEEDS", "BFP_PAUSED", "SearchOutput", "SearchState", "bfp_kernel",
            "heap_fill", "queue_key"]
@@ -260,6 +260,8 @@ def bfp_kernel(heap, two_level, budget, tr, lim, c, m, v, v_all, st, out):
                 c_step[a] = SPEED
             elif distance_dips(lim.l_min, tr.txy[k, 0], tr.txy[k, 1], qx, qy, tx, ty, cx, cy):
                 c_step[a] = BOUNDS
+            elif code == LEGAL and capsule_hits(qx, qy, cx, cy, lim.radius, m):
+                c_step[a] = COLLISION
             else:
                 move = (c_ci[a] - i + 1) * 3 + (c_cj[a] - j + 1)
                 c_step[a] = forbidden_code(st.forbidden, lo, hi, step_key(k, cell, move, ss))

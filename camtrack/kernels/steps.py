@@ -8,10 +8,12 @@ and forbids the ones that fail; the searches (:mod:`camtrack.kernels.bfp`,
 :func:`step_key`; the forbidden ones are a sorted array of keys (:class:`Forbidden`),
 looked up by binary search.
 
-:func:`distance_dips` is the one check between samples cheap enough to make on every
-generated move: under linear interpolation the camera-guide vector ``D(tau)`` is linear,
-so the view distance ``|D(tau)|`` has a closed-form minimum (the chord of a circle passes
-inside it: two samples at ``l_min`` with a turn between them dip below ``l_min``).
+:func:`distance_dips` and :func:`capsule_hits` are checks between samples cheap enough
+to make on every move BFP generates: under linear interpolation the camera-guide vector
+``D(tau)`` is linear, so the view distance ``|D(tau)|`` has a closed-form minimum (the chord
+of a circle passes inside it: two samples at ``l_min`` with a turn between them dip below
+``l_min``), and the swept camera disc is a capsule, clear iff its segment keeps the radius
+from every motion-blocking edge (its ends being legal).
 """
 
 from __future__ import annotations
@@ -22,7 +24,9 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-__all__ = ["DIP_TOL", "Forbidden", "distance_dips", "forbidden_code", "no_forbidden", "slice_span", "step_key",
+from camtrack.kernels.edges import segment_segment
+
+__all__ = ["DIP_TOL", "Forbidden", "capsule_hits", "distance_dips", "forbidden_code", "no_forbidden", "slice_span", "step_key",
            "step_keys"]
 
 #: How far below ``l_min`` the searches let the view distance fall between samples: a tenth
@@ -97,3 +101,23 @@ def distance_dips(l_min, gx0, gy0, cx0, cy0, gx1, gy1, cx1, cy1):
     if qa > 0:
         tau = min(1.0, max(0.0, -(dx * vx + dy * vy) / qa))
     return math.hypot(dx + tau * vx, dy + tau * vy) < l_min - DIP_TOL
+
+
+@nb.njit(cache=True)
+def capsule_hits(ax, ay, bx, by, radius, g):
+    """Whether the segment from (ax, ay) to (bx, by) comes within ``radius`` of an edge of
+    the edge grid ``g`` (:class:`camtrack.kernels.edges.EdgeGrid`): the disc of ``radius``
+    swept along it meets the region's boundary. With both end discs clear of the region
+    (legal configurations), a miss means the swept disc is clear."""
+    ixa = max(0, int((min(ax, bx) - radius - g.x0) // g.cell))
+    ixb = min(g.nx - 1, int((max(ax, bx) + radius - g.x0) // g.cell))
+    iya = max(0, int((min(ay, by) - radius - g.y0) // g.cell))
+    iyb = min(g.ny - 1, int((max(ay, by) + radius - g.y0) // g.cell))
+    for iy in range(iya, iyb + 1):
+        for ix in range(ixa, ixb + 1):
+            c = iy * g.nx + ix
+            for k in range(g.start[c], g.start[c + 1]):
+                e = g.items[k]
+                if segment_segment(ax, ay, bx, by, g.edges[e, 0], g.edges[e, 1], g.edges[e, 2], g.edges[e, 3]) < radius:
+                    return True
+    return False

@@ -9,9 +9,8 @@ repair step (:func:`interval_violations`) use it.
 Modules: :mod:`~camtrack.validate.report` (the answers), :mod:`~camtrack.validate.samples`
 (checks at the samples), :mod:`~camtrack.validate.motion` (the interpolated motion and its
 closed-form checks), :mod:`~camtrack.validate.cone` (the visibility cone between samples:
-enclosure and bisection, with the proof), :mod:`~camtrack.validate.core` (the entry points)
-and :mod:`~camtrack.validate.interim` (the call sites that keep the sample-only checks for
-now).
+enclosure and bisection, with the proof) and :mod:`~camtrack.validate.core` (the entry
+points).
 """
 
 from camtrack.validate.cone import CONE_DEPTH, CONE_PIECES, CONE_TOL

@@ -16,7 +16,6 @@ from camtrack.params import Params
 from camtrack.scene import Scene
 from camtrack.validate import samples as sc
 from camtrack.validate.cone import CONE_DEPTH, cone_interval_violations
-from camtrack.validate.interim import caller_is_sample_only
 from camtrack.validate.motion import Motion, capsule_violations, range_interval_violations, speed_interval_violations
 from camtrack.validate.report import ValidationReport, Violation
 
@@ -138,7 +137,7 @@ def _position(v: Violation) -> tuple[int, float]:
 
 
 def validate_plan(scene: Scene, plan: Plan, params: Params | None = None, *, waypoints: np.ndarray | None = None,
-                  continuous: bool | None = None) -> ValidationReport:
+                  continuous: bool = True) -> ValidationReport:
     """Check a plan exactly, at its samples and at every instant between them.
 
     At every sample: the plan's stated ``dt`` is its samples' spacing (and they start at
@@ -165,16 +164,13 @@ def validate_plan(scene: Scene, plan: Plan, params: Params | None = None, *, way
     waypoints : ndarray, shape (k, 2), optional
         The tour's waypoints; None uses the plan's.
     continuous : bool, optional
-        Check every instant between samples (True) or the samples only (False, the old
-        checks, kept for the interim only). None means True, except for the call sites
-        listed in :mod:`camtrack.validate.interim`.
+        Check every instant between samples (True, the default) or the samples only
+        (False; the report then says so).
 
     Returns
     -------
     ValidationReport
     """
-    if continuous is None:
-        continuous = not caller_is_sample_only(1)
     limits = params if params is not None else plan.params
     wps = plan.waypoints if waypoints is None else np.asarray(waypoints, dtype=float).reshape(-1, 2)
     out: list[Violation] = []
