@@ -16,6 +16,7 @@ from camtrack.scene import Scene
 from camtrack.planner import plan_tour, track
 from camtrack.tracking import (NEIGHBOUR_OFFSETS, ExactChecker, Reason, TargetTrajectory, TrackingProblem,
                                best_first_search, optimal_search)
+from camtrack.tracking.proof import proved_search
 from camtrack.validate import validate_plan
 
 WEIGHTS = [Weights(distance=100), Weights(distance=0, direction=100), Weights(distance=0, movement=100),
@@ -23,11 +24,26 @@ WEIGHTS = [Weights(distance=100), Weights(distance=0, direction=100), Weights(di
 SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
-def _searches(scene, traj, params, weights, start=None):
+def _searches(scene, traj, params, weights, start=None, *, rounds=None):
+    """Both planners with their paths proved between samples (as plan_tour runs them);
+    ``rounds`` receives the optimal search's proof rounds."""
     problem = TrackingProblem.build(scene, traj, params, weights, legality="table")
-    bfp = best_first_search(problem, start=start)
-    opt = optimal_search(problem, start=start)
+    bfp, _ = proved_search(problem, lambda fb: best_first_search(problem, start=start, forbidden=fb), start=start)
+    opt, proof = proved_search(problem, lambda fb: optimal_search(problem, start=start, forbidden=fb), start=start)
+    if rounds is not None:
+        rounds.append(proof.rounds)
     return problem, bfp, opt
+
+
+def _keeps_l_min(sp, k, src_pos, dst_pos):
+    """Whether the view distance stays >= l_min (less 1e-10) between samples k - 1 and k
+    under linear interpolation: the minimum of |D(tau)|, D linear (camera - guide)."""
+    d0 = src_pos - sp.trajectory.xy[k - 1]
+    v = (dst_pos - sp.trajectory.xy[k]) - d0
+    vv = np.einsum("...i,...i->...", v, v)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tau = np.clip(np.where(vv > 0, -np.einsum("...i,...i->...", d0, v) / vv, 0.0), 0.0, 1.0)
+    return np.hypot(*(d0 + tau[..., None] * v).transpose(2, 0, 1)) >= sp.params.l_min - 1e-10
 
 
 def _reference_optimum(problem, start=None):
@@ -56,7 +72,7 @@ def _reference_optimum(problem, start=None):
             src_pos[ti, tj] = pos[k - 1][si, sj]
             disp = np.hypot(*(pos[k] - src_pos).transpose(2, 0, 1))
             step = cost.step_cost(phi_g, l_g, disp)
-            best = np.minimum(best, np.where(disp <= limit, src + step, np.inf))
+            best = np.minimum(best, np.where((disp <= limit) & _keeps_l_min(sp, k, src_pos, pos[k]), src + step, np.inf))
         c = np.where(legal[k], best, np.inf)
     return float(c.min())
 
@@ -81,7 +97,8 @@ def _assert_feasible_path(space, checker_scene, res, motion_limit):
 def test_optimal_cost_at_most_bfp(seed, n_obs, w, given_start):
     scene, traj = random_problem(seed, n_obstacles=n_obs)
     start = (0.1, 7.3) if given_start else None
-    problem, bfp, opt = _searches(scene, traj, SMALL, w, start)
+    rounds = []
+    problem, bfp, opt = _searches(scene, traj, SMALL, w, start, rounds=rounds)
     space, cost = problem.space, problem.cost
     if bfp.status == "ok":  # optimal is complete over the grid: it finds one too
         assert opt.status == "ok"
@@ -89,7 +106,11 @@ def test_optimal_cost_at_most_bfp(seed, n_obs, w, given_start):
         assert len(opt.phi) == traj.n
         _assert_feasible_path(space, scene, opt, problem.motion.limit)
         c_opt = _cost(space, cost, opt)
-        assert c_opt == pytest.approx(_reference_optimum(problem, start), rel=1e-9, abs=1e-9)
+        ref = _reference_optimum(problem, start)  # over the grid's moves, without the proof between samples
+        if rounds == [1]:  # the unconstrained optimum was proved: it is the optimum
+            assert c_opt == pytest.approx(ref, rel=1e-9, abs=1e-9)
+        else:  # moves proved invalid were forbidden: the optimum over the rest costs no less
+            assert c_opt >= ref - 1e-9 * max(1.0, abs(ref))
         if bfp.status == "ok":
             c_bfp = _cost(space, cost, bfp)
             assert c_opt <= c_bfp + 1e-9 * max(1.0, abs(c_bfp))

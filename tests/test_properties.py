@@ -80,7 +80,7 @@ def test_random_plans_are_valid_or_correctly_infeasible(problem):
         return  # waypoint inside an obstacle, unreachable, ...: a named input error
     event(plan.status)
     report = validate_plan(scene, plan)
-    assert report.ok, report.summary()  # ok plans fully; infeasible prefixes sample by sample
+    assert report.ok and report.continuous, report.summary()  # ok plans and infeasible prefixes, between samples too
     if plan.status == "ok":
         return
     assert plan.status == "infeasible"
@@ -90,6 +90,9 @@ def test_random_plans_are_valid_or_correctly_infeasible(problem):
     assert set(f.reasons) == {"collision", "occlusion", "speed", "bounds"}
     g = plan_guide(scene, np.asarray(wps), params)
     assert abs(f.t - g.t[f.time_index]) < 1e-9
-    # completeness: no configuration of the failing slice is reachable at all
+    # completeness: the failing slice is not reachable even with the checks at the samples
+    # only, or only the checks between samples (which the sweep does not make) keep it out
     deepest = _reachable_slices(scene, {"t": g.t, "xy": g.xy, "theta": g.theta}, params)
-    assert deepest == f.time_index - 1
+    assert deepest >= f.time_index - 1
+    if deepest > f.time_index - 1:
+        event("infeasible between samples")

@@ -175,6 +175,22 @@ def _admit(heap, two_level, q, kn, nc, c_node, c_code, c_step, c_f, st, out):
     return best, best_f
 
 
+@nb.njit(cache=True)
+def _step_code(tr, lim, m, fb, k, qx, qy, cx, cy, disp, legal, lo, hi, key):
+    """Why the step from (qx, qy) at slice ``k`` to (cx, cy) is not legal (SPEED, BOUNDS
+    for the view distance between samples, COLLISION for the swept disc of a ``legal``
+    target, a forbidden move's code), or 0. ``key`` is its move key, ``fb.keys[lo:hi]`` the
+    forbidden moves leaving slice ``k``."""
+    if disp > lim.max_step:
+        return SPEED
+    kn = k + 1
+    if distance_dips(lim.l_min, tr.txy[k, 0], tr.txy[k, 1], qx, qy, tr.txy[kn, 0], tr.txy[kn, 1], cx, cy):
+        return BOUNDS
+    if legal and capsule_hits(qx, qy, cx, cy, lim.radius, m):
+        return COLLISION
+    return forbidden_code(fb, lo, hi, key)
+
+
 @nb.njit(cache=True, nogil=True)
 def bfp_kernel(heap, two_level, budget, tr, lim, c, m, v, v_all, st, out):
     """BFP's main loop (figure 2) over a persistent OPEN heap, for up to ``budget`` expansions.
@@ -255,16 +271,8 @@ def bfp_kernel(heap, two_level, budget, tr, lim, c, m, v, v_all, st, out):
                 need[n_need] = node
             disp = math.sqrt((cx - qx) ** 2 + (cy - qy) ** 2)
             c_code[a] = code
-            c_step[a] = 0
-            if disp > lim.max_step:
-                c_step[a] = SPEED
-            elif distance_dips(lim.l_min, tr.txy[k, 0], tr.txy[k, 1], qx, qy, tx, ty, cx, cy):
-                c_step[a] = BOUNDS
-            elif code == LEGAL and capsule_hits(qx, qy, cx, cy, lim.radius, m):
-                c_step[a] = COLLISION
-            else:
-                move = (c_ci[a] - i + 1) * 3 + (c_cj[a] - j + 1)
-                c_step[a] = forbidden_code(st.forbidden, lo, hi, step_key(k, cell, move, ss))
+            key = step_key(k, cell, (c_ci[a] - i + 1) * 3 + (c_cj[a] - j + 1), ss)
+            c_step[a] = _step_code(tr, lim, m, st.forbidden, k, qx, qy, cx, cy, disp, code == LEGAL, lo, hi, key)
             c_f[a] = node_cost(c, kn, n1, phi, l, disp)
         if n_need:
             need[0] = n_need

@@ -23,9 +23,11 @@ A step that fails becomes a *forbidden move* (time index, cell, move; one ``int6
 :func:`camtrack.kernels.steps.step_key`) and the search runs again without it, until the
 path is proved or the search reports no path. Forbidding only moves proved to fail keeps
 the search's answers true: ``infeasible`` then means that no path of the grid is valid
-between samples. Each step is proved once (:class:`StepProver` remembers the answers), and
-only the returned paths' steps are proved, never every generated move. A path that is not
-``ok`` (infeasible, timeout) is cut at its first unprovable step.
+between samples. The feasible prefix of an ``infeasible`` answer is proved the same way (so
+it still ends right before the failing time step); a search stopped by its deadline keeps
+its path up to the first unprovable step. Each step is proved once (:class:`StepProver`
+remembers the answers), and only the returned paths' steps (with the moves around a failed
+one, :meth:`StepProver.around`) are proved, never every generated move.
 """
 
 from __future__ import annotations
@@ -227,8 +229,9 @@ def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None],
     Returns
     -------
     SearchResult
-        The proved path (``expanded`` and ``generated`` summed over the rounds); not ``ok``:
-        the search's answer with its path cut at the first unprovable step.
+        The proved path (``expanded`` and ``generated`` summed over the rounds); the proved
+        prefix of an ``infeasible`` answer; a stopped search's path cut at its first
+        unprovable step.
     ProofStats
     """
     stop = Termination.of(deadline)
@@ -248,7 +251,7 @@ def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None],
         stats.proved = len(prover.known)
         if len(bad) == 0:
             return res, stats
-        if res.status != "ok":
+        if res.status not in ("ok", "infeasible"):  # stopped: what it has, up to the first unproved step
             return _cut(res, int(bad[0])), stats
         banned.update(zip(keys[bad].tolist(), codes[bad].tolist()))
         near_keys, near_codes = prover.around(res.phi, res.l, bad)
@@ -257,6 +260,8 @@ def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None],
         stats.proved = len(prover.known)
         stats.forbidden = len(banned)
         why = stop.reason() or ("rounds" if stats.rounds >= max_rounds else None)
+        if why is not None and res.status == "infeasible":
+            return _cut(res, int(bad[0])), stats
         if why is not None:
             return _gave_up(problem, res, int(bad[0]), int(codes[bad[0]]), why, stats.rounds), stats
         order = sorted(banned)
