@@ -160,14 +160,27 @@ class StepProver:
             i[0], j[0] = space.nearest_index(float(self.start[0]), float(self.start[1]))
         return i, j
 
+    def move_keys(self, k: np.ndarray, i0: np.ndarray, j0: np.ndarray, i1: np.ndarray, j1: np.ndarray
+                  ) -> np.ndarray:
+        """The keys of the moves from (k, i0, j0) to (k + 1, i1, j1) (k = 0 from a given start
+        leaves from the start)."""
+        space = self.problem.space
+        at_start = (k == 0) if self.start is not None else np.zeros(len(k), dtype=bool)
+        cell = np.where(at_start, space.slice_size, i0 * space.n_l + j0)
+        return step_keys(k, cell, (i1 - i0 + 1) * 3 + (j1 - j0 + 1), space.slice_size)
+
+    def keys(self, phi: np.ndarray, l: np.ndarray) -> np.ndarray:
+        """The move key of each step of a grid path."""
+        i, j = self.cells(phi, l)
+        return self.move_keys(np.arange(max(len(i) - 1, 0), dtype=np.int64), i[:-1], j[:-1], i[1:], j[1:])
+
     def prove(self, k: np.ndarray, i0: np.ndarray, j0: np.ndarray, i1: np.ndarray, j1: np.ndarray
               ) -> tuple[np.ndarray, np.ndarray]:
         """(keys, verdicts) of the moves from (k, i0, j0) to (k + 1, i1, j1) (k = 0 from a given
         start leaves from the start), proving those not proved before (:func:`move_codes`)."""
         space = self.problem.space
         at_start = (k == 0) if self.start is not None else np.zeros(len(k), dtype=bool)
-        cell = np.where(at_start, space.slice_size, i0 * space.n_l + j0)
-        keys = step_keys(k, cell, (i1 - i0 + 1) * 3 + (j1 - j0 + 1), space.slice_size)
+        keys = self.move_keys(k, i0, j0, i1, j1)
         fresh = np.fromiter((q not in self.known for q in keys.tolist()), dtype=bool, count=len(keys))
         idx = np.nonzero(fresh)[0]
         idx = idx[np.unique(keys[idx], return_index=True)[1]]  # each fresh move once

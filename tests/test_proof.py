@@ -1,0 +1,161 @@
+"""Plans are proved between samples (camtrack.tracking.proof): a step the raw search takes
+through an obstacle between samples is forbidden and the search runs again; every ok plan
+passes the continuous validator."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from _random_problems import SMALL, random_problem
+from camtrack import Scene, Weights
+from camtrack.bundled import bundled_scenes
+from camtrack.documents import PlanDocument
+from camtrack.errors import SceneError
+from camtrack.kernels.steps import Forbidden
+from camtrack.plan import Plan
+from camtrack.planner import PLANNERS, plan_tour, track
+from camtrack.tracking import TargetTrajectory, TrackingProblem, best_first_search, optimal_search, view_angles
+from camtrack.tracking.proof import StepProver, proved_search, step_codes
+from camtrack.validate import interval_violations, validate_plan
+
+from helpers import PAPER_CASES
+
+SCENES = bundled_scenes()
+
+
+def _camera(problem, res):
+    """The (N, 6) camera array of a raw search result (heading on the guide)."""
+    n = len(res.phi)
+    cam = problem.space.camera_xy(np.arange(n), res.phi, res.l)
+    d = problem.trajectory.xy[:n] - cam
+    return np.column_stack([cam, np.arctan2(d[:, 1], d[:, 0]), res.phi, res.l, np.zeros(n)])
+
+
+def _between(scene, traj, camera, params, *, skip=("view_angle",)):
+    n = len(camera)
+    target = np.column_stack([traj.xy[:n], traj.theta[:n]])
+    return [v for v in interval_violations(scene, traj.t[:n], target, camera, params) if v.check not in skip]
+
+
+def _pin_problem():
+    """A guide walking east; the camera, at its side, passes a 0.1-unit motion-blocking pin
+    that lies between two of its sample discs (radius 0.4, one unit apart)."""
+    params = replace(SMALL, phi0_deg=90.0)
+    scene = Scene.from_dict({"name": "pin", "bounds": [0, 0, 60, 60], "obstacles": [
+        {"id": "pin", "polygon": [[12.45, 21.15], [12.55, 21.15], [12.55, 21.25], [12.45, 21.25]],
+         "blocks": "motion"}]})
+    n = 20
+    traj = TargetTrajectory(0.5 * np.arange(n), np.column_stack([10.0 + np.arange(n), np.full(n, 30.0)]), np.zeros(n))
+    return scene, traj, params, Weights(direction=100, distance=100)
+
+
+def test_raw_search_cuts_the_pin_between_samples_and_the_proved_plan_does_not():
+    scene, traj, params, w = _pin_problem()
+    problem = TrackingProblem.build(scene, traj, params, w, legality="table")
+    raw = optimal_search(problem)
+    assert raw.status == "ok"
+    cuts = _between(scene, traj, _camera(problem, raw), params)
+    assert [(v.check, v.obstacle) for v in cuts] == [("collision", "pin")]  # the raw optimum sweeps into it
+    for planner in PLANNERS:
+        res, camera, stats = track(scene, traj, weights=w, params=params, planner=planner)
+        assert res.status == "ok" and len(camera) == traj.n
+        assert _between(scene, traj, camera, params, skip=()) == [], planner
+        assert stats.proof_rounds >= 1
+    res, camera, stats = track(scene, traj, weights=w, params=params, planner="optimal")
+    assert stats.proof_rounds >= 2 and stats.forbidden_moves >= 1  # the optimum had to be searched again
+
+
+def test_raw_bfp_loses_the_guide_between_samples_and_the_proved_plan_does_not():
+    # found by search over random problems: BFP's raw path has a cone occluded between samples
+    scene, traj = random_problem(131, n_obstacles=10)
+    w = Weights(distance=50, movement=50)
+    problem = TrackingProblem.build(scene, traj, SMALL, w)
+    raw = best_first_search(problem)
+    assert raw.status == "ok"
+    assert "occlusion" in {v.check for v in _between(scene, traj, _camera(problem, raw), SMALL)}
+    res, camera, stats = track(scene, traj, weights=w, params=SMALL, planner="bfp")
+    assert res.status == "ok" and stats.proof_rounds >= 2 and stats.forbidden_moves >= 1
+    assert _between(scene, traj, camera, SMALL, skip=()) == []
+
+
+@pytest.mark.parametrize("search", [best_first_search, optimal_search])
+def test_a_forbidden_move_is_not_taken(search):
+    scene, traj, params, w = _pin_problem()
+    problem = TrackingProblem.build(scene, traj, params, w, legality="table")
+    first = search(problem)
+    prover = StepProver(problem, None)
+    keys = prover.keys(first.phi, first.l)
+    fb = Forbidden(np.array([keys[5]], dtype=np.int64), np.array([3], dtype=np.int64))
+    again = search(problem, forbidden=fb)
+    assert again.status == "ok"
+    new = prover.keys(again.phi, again.l)
+    assert keys[5] not in set(new.tolist()) and np.array_equal(np.sort(keys), keys)  # keys grow with time
+
+
+def test_proved_search_cuts_a_stopped_search_at_its_first_unproved_step():
+    scene, traj, params, w = _pin_problem()
+    problem = TrackingProblem.build(scene, traj, params, w, legality="table")
+    raw = optimal_search(problem)
+    bad = int(np.nonzero(step_codes(problem, raw.phi, raw.l))[0][0])
+    res, stats = proved_search(problem, lambda fb: replace(optimal_search(problem, forbidden=fb), status="timeout"))
+    assert res.status == "timeout" and len(res.phi) == bad + 1 and stats.rounds == 1
+    assert not step_codes(problem, res.phi, res.l).any()
+
+
+def test_view_angles_keep_the_guide_in_the_cone_between_samples():
+    # the camera circles a standing guide 12 degrees a step: its bearing is far from linear in time
+    n = 40
+    a = np.radians(12.0) * np.arange(n)
+    target = np.zeros((n, 2))
+    cam = np.column_stack([6 * np.cos(a), 6 * np.sin(a)]) + np.linspace(0, 3, n)[:, None] * [1, 0]
+    fov = np.radians(15.0)
+    heading, va = view_angles(cam, target, fov)
+    assert np.all(np.abs(va) <= fov)
+    t = 0.5 * np.arange(n)
+    camera = np.column_stack([cam, heading, np.zeros(n), np.hypot(*cam.T), va])
+    params = replace(SMALL, fov_half_angle_deg=15.0)
+    out = interval_violations(Scene.from_dict({"name": "open", "bounds": [-20, -20, 20, 20], "obstacles": []}),
+                              t, np.column_stack([target, np.zeros(n)]), camera, params)
+    assert [v for v in out if v.check == "view_angle"] == []
+
+
+@pytest.mark.parametrize("planner", PLANNERS)
+@pytest.mark.parametrize("case", sorted(PAPER_CASES))
+@pytest.mark.parametrize("sid", sorted(SCENES))
+def test_every_bundled_ok_plan_is_valid_between_samples(sid, case, planner):
+    scene = SCENES[sid]
+    try:
+        plan = plan_tour(scene, weights=Weights(**PAPER_CASES[case]), planner=planner)
+    except SceneError as e:  # a real map whose guide cannot pass under the default radii: a named error
+        assert e.where.startswith("waypoints") and "guide_radius" in e.message
+        return
+    report = validate_plan(scene, plan, plan.params)
+    assert report.ok and report.continuous and report.checked_intervals == plan.n - 1, report.summary()
+    if plan.status == "ok":
+        assert plan.stats.proof_rounds >= 1
+
+
+def test_plan_documents_without_the_proof_stats_still_read():
+    plan = plan_tour(SCENES["paper-fig3"])
+    doc = json.loads(json.dumps(plan.to_dict()))
+    assert doc["stats"]["proof_rounds"] == plan.stats.proof_rounds >= 1
+    for key in ("proof_rounds", "forbidden_moves"):
+        del doc["stats"][key]
+    PlanDocument.model_validate(doc)
+    again = Plan.from_dict(doc)
+    assert again.stats.proof_rounds == 0 and again.stats.forbidden_moves == 0
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**31 - 1), n_obs=st.integers(0, 12), planner=st.sampled_from(PLANNERS))
+def test_random_ok_plans_are_valid_between_samples(seed, n_obs, planner):
+    scene, traj = random_problem(seed, n_obstacles=n_obs)
+    res, camera, stats = track(scene, traj, weights=Weights(distance=50, movement=50), params=SMALL, planner=planner)
+    assert stats.proof_rounds >= 1
+    assert _between(scene, traj, camera, SMALL, skip=()) == []  # ok paths and infeasible prefixes alike
