@@ -43,7 +43,10 @@ REPLANS = {
 
 
 def fingerprint(plan) -> dict:
-    """What a plan must keep: discrete figures exactly, floats to 1e-9."""
+    """What a plan must keep: discrete figures exactly, floats to 1e-9 (a case whose input is
+    refused: the error)."""
+    if isinstance(plan, Exception):
+        return {"error": f"{type(plan).__name__}: {plan}"}
     cols = np.column_stack([plan.t, plan.target, plan.camera]) if plan.n else np.zeros((0, 10))
     w = (np.arange(len(cols)) + 1.0) / max(len(cols), 1)
     s = plan.stats
@@ -83,7 +86,10 @@ def cases() -> dict:
             if overrides:
                 base = dict(scene.tour.params) if scene.tour is not None else {}
                 params = Params.from_dict({**base, **overrides})
-            return camtrack.plan_tour(scene, weights=Weights(**PAPER_CASES[case]), planner=planner, params=params)
+            try:
+                return camtrack.plan_tour(scene, weights=Weights(**PAPER_CASES[case]), planner=planner, params=params)
+            except camtrack.SceneError as e:  # e.g. a real map the guide cannot pass under the default radii
+                return e
         return run
 
     def make_replan(sid, case, planner, from_t, new_case):
@@ -100,6 +106,9 @@ def cases() -> dict:
 
 def compare(want: dict, got: dict, *, rtol: float = 1e-9) -> list[str]:
     """Differences between two fingerprints, in words (empty: the same plan)."""
+    if "error" in want or "error" in got:
+        return [] if want == got else [f"{want.get('error', want.get('status'))!r} -> "
+                                       f"{got.get('error', got.get('status'))!r}"]
     diffs = []
     for key in ("status", "n", "expanded", "generated", "smoothed_segments", "failure"):
         if want[key] != got[key]:
@@ -124,7 +133,8 @@ def main(argv: list[str]) -> int:
     doc = {}
     for cid, run in cases().items():
         doc[cid] = fingerprint(run())
-        print(f"{cid}: {doc[cid]['status']} n={doc[cid]['n']} cost={doc[cid]['cost']:.3f}", file=sys.stderr)
+        print(f"{cid}: {doc[cid].get('status', doc[cid].get('error'))} n={doc[cid].get('n')} "
+              f"cost={doc[cid].get('cost')}", file=sys.stderr)
     GOLDEN.parent.mkdir(parents=True, exist_ok=True)
     GOLDEN.write_text(json.dumps(doc, indent=0, sort_keys=True) + "\n", encoding="utf-8")
     return 0

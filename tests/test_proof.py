@@ -136,7 +136,7 @@ def test_every_bundled_ok_plan_is_valid_between_samples(sid, case, planner):
         assert e.where.startswith("waypoints") and "guide_radius" in e.message
         return
     report = validate_plan(scene, plan, plan.params)
-    assert report.ok and report.continuous and report.checked_intervals == plan.n - 1, report.summary()
+    assert report.ok and report.continuous and report.checked_intervals == max(plan.n - 1, 0), report.summary()
     if plan.status == "ok":
         assert plan.stats.proof_rounds >= 1
 

@@ -48,6 +48,8 @@ has no cone direction: such an interval is never proved (the distance check name
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import shapely
 
@@ -78,6 +80,26 @@ def _enclosures(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, width: 
     for e in (1, 2):  # base end E+ (vertex 1) and E- (vertex 2)
         pts = np.stack([ca, cb, ga, gb, ta[:, e], tb[:, e]], axis=1)
         hulls.append(shapely.convex_hull(shapely.multipoints(pts)))
+    return hulls[0], hulls[1], _eps(mo, k, a, b, width)
+
+
+def _near(mo: Motion, index: Pieces, width: float) -> np.ndarray:
+    """The intervals whose cones may come near a view-blocking obstacle: those whose box
+    around both enclosures (grown by ``eps + CONE_TOL``) meets one. Every other interval is
+    proved clear (its enclosures lie in the box)."""
+    k = np.arange(mo.m)
+    z, o = np.zeros(mo.m), np.ones(mo.m)
+    tri = np.concatenate([cone_triangles(mo.c0, mo.g0, width), cone_triangles(mo.c1, mo.g1, width)], axis=1)
+    grow = np.where(np.isfinite(eps := _eps(mo, k, z, o, width)), eps, np.inf) + CONE_TOL
+    lo, hi = tri.min(axis=1) - grow[:, None], tri.max(axis=1) + grow[:, None]
+    finite = np.isfinite(grow)
+    boxes = shapely.box(lo[finite, 0], lo[finite, 1], hi[finite, 0], hi[finite, 1])
+    hit = np.unique(index.query(boxes, "intersects")[0])
+    return np.union1d(k[finite][hit], k[~finite])
+
+
+def _eps(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, width: float) -> np.ndarray:
+    """``eps`` of sub-intervals ``[a, b]`` of intervals ``k`` (the module docstring)."""
     d, _ = mo.distance_min(k, a, b)
     v = mo.v[k]
     c = np.abs(mo.d0[k, 0] * v[:, 1] - mo.d0[k, 1] * v[:, 0])
@@ -86,8 +108,7 @@ def _enclosures(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, width: 
         m = np.hypot(2 * c * vn / d ** 3, (c / d ** 2) ** 2)
         m = np.where(c == 0, 0.0, m)  # D keeps its direction: n is constant
     m = np.where(d > TOL, m, np.inf)
-    eps = (width / 2) * (b - a) ** 2 / 8 * m
-    return hulls[0], hulls[1], eps
+    return (width / 2) * (b - a) ** 2 / 8 * m
 
 
 def _unproved(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, j: np.ndarray, geoms: np.ndarray,
@@ -113,12 +134,24 @@ def _end_hits(mo: Motion, index: Pieces, width: float) -> list[tuple[int, float,
 def cone_interval_violations(scene: Scene, mo: Motion, width: float, out: list[Violation], *,
                              depth: int = CONE_DEPTH) -> None:
     """The visibility cone clear of every view-blocking obstacle at every instant of every
-    interval, by the method of the module docstring; one violation per (interval, obstacle)."""
+    interval, by the method of the module docstring; one violation per (interval, obstacle).
+    Intervals whose cones all stay in a box clear of every obstacle are proved first, at once."""
     view = scene.view_obstacles
     if not view or mo.m == 0:
         return
-    nv = len(view)
     index = pieces(scene, "view")
+    near = _near(mo, index, width)
+    found: list[Violation] = []
+    if len(near):
+        _near_violations(scene, mo.subset(near), index, width, found, depth)
+    out += [replace(v, interval=int(near[v.interval])) for v in found]
+
+
+def _near_violations(scene: Scene, mo: Motion, index: Pieces, width: float, out: list[Violation],
+                     depth: int) -> None:
+    """:func:`cone_interval_violations` of the intervals ``mo`` (each on its own)."""
+    view = scene.view_obstacles
+    nv = len(view)
     geoms = index.geoms
     found: dict[int, tuple[float, str]] = {}  # k * nv + j -> (tau, "hit" | "depth" | "pieces")
     for k, tau, j in _end_hits(mo, index, width):
