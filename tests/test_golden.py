@@ -28,7 +28,7 @@ def test_plan_is_unchanged(cid):
 
 
 def test_compare_sees_a_moved_sample_and_a_new_count():
-    cid = next(c for c in sorted(WANT) if "error" not in WANT[c])
+    cid = next(c for c in sorted(WANT) if WANT[c].get("n", 0) > 48)
     moved = json.loads(json.dumps(WANT[cid]))
     moved["every16"][3][4] += 1e-6 * max(1.0, abs(moved["every16"][3][4]))
     moved["expanded"] += 1
