@@ -15,11 +15,11 @@ import numpy as np
 
 from camtrack.errors import ParamsError, SceneError
 from camtrack.guide import SearchTimeout, plan_guide
+from camtrack.kernels.steps import Forbidden
 from camtrack.params import Params, Weights
 from camtrack.plan import Plan, PlanStats
 from camtrack.scene import Scene
 from camtrack.termination import Termination
-from camtrack.kernels.steps import Forbidden
 from camtrack.tracking import (
     SearchFailure,
     SearchResult,
