@@ -10,6 +10,8 @@ legality, cost, the problem bundle, the planners and post-processing.
 - :mod:`~camtrack.tracking.bfp` (the paper's best-first planner) and
   :mod:`~camtrack.tracking.optimal` (the dynamic-programming optimum), both returning a
   :class:`SearchResult` (:mod:`~camtrack.tracking.result`);
+- :mod:`~camtrack.tracking.proof`: the lazy proof of a found path between samples (failing
+  moves forbidden, the search run again; :func:`camtrack.planner.track` runs it);
 - :mod:`~camtrack.tracking.postprocess`: smoothing and the view-angle pass (section 3).
 """
 
