@@ -158,4 +158,6 @@ def test_random_ok_plans_are_valid_between_samples(seed, n_obs, planner):
     scene, traj = random_problem(seed, n_obstacles=n_obs)
     res, camera, stats = track(scene, traj, weights=Weights(distance=50, movement=50), params=SMALL, planner=planner)
     assert stats.proof_rounds >= 1
-    assert _between(scene, traj, camera, SMALL, skip=()) == []  # ok paths and infeasible prefixes alike
+    # ok paths and infeasible prefixes alike; the random target path itself is not planned (it may cross obstacles)
+    camera_vs = [v for v in _between(scene, traj, camera, SMALL, skip=()) if not v.message.startswith("guide disc")]
+    assert camera_vs == []
