@@ -161,3 +161,12 @@ def test_random_ok_plans_are_valid_between_samples(seed, n_obs, planner):
     # ok paths and infeasible prefixes alike; the random target path itself is not planned (it may cross obstacles)
     camera_vs = [v for v in _between(scene, traj, camera, SMALL, skip=()) if not v.message.startswith("guide disc")]
     assert camera_vs == []
+
+
+def test_out_of_rounds_the_proved_prefix_is_kept_and_the_answer_says_why():
+    scene, traj, params, w = _pin_problem()
+    problem = TrackingProblem.build(scene, traj, params, w, legality="table")
+    res, stats = proved_search(problem, lambda fb: optimal_search(problem, forbidden=fb), max_rounds=1)
+    assert res.status == "infeasible" and stats.rounds == 1 and stats.forbidden >= 1
+    assert "1 search rounds" in res.failure.message and res.failure.reasons["collision"] == 1
+    assert len(res.phi) == res.failure.time_index and not step_codes(problem, res.phi, res.l).any()
