@@ -4,8 +4,9 @@ its own step).
 
 The searches (:mod:`camtrack.tracking.bfp`, :mod:`camtrack.tracking.optimal`) decide
 configurations at the samples, the speed bound and the view distance between samples
-(:func:`camtrack.kernels.steps.distance_dips`); what they do not see is the rest of the
-motion between samples. :func:`proved_search` proves each step ``k -> k+1`` of the path a
+(:func:`camtrack.kernels.steps.distance_dips`), and BFP also the swept camera disc
+(:func:`camtrack.kernels.steps.capsule_hits`: without it BFP needed a hundred rounds on the
+factory); what they do not see is the rest of the motion between samples. :func:`proved_search` proves each step ``k -> k+1`` of the path a
 search returns with the exact continuous validator (:mod:`camtrack.validate.motion`,
 :mod:`camtrack.validate.cone`) under the plan's linear interpolation:
 
