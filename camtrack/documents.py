@@ -37,7 +37,7 @@ from camtrack.tracking import LEGALITY_MODES
 
 __all__ = [
     "CameraState", "FailureDocument", "FailureReasons", "GeoJSONDocument", "GeoJSONFeature", "ObstacleDocument",
-    "PARAM_FIELDS", "ParamsOverrides", "PlanDocument", "PlanParams", "PlanRequestDocument", "PlanStatsDocument",
+    "OPTIONAL_STATS", "PARAM_FIELDS", "ParamsOverrides", "PlanDocument", "PlanParams", "PlanRequestDocument", "PlanStatsDocument",
     "PlanWeights", "REQUEST_SCHEMA", "ReplannedFrom", "STATS_FIELDS", "Sample", "SceneDocument", "SceneRef",
     "StartDocument", "TargetState", "TourDocument", "WEIGHT_FIELDS", "WeightsOverrides", "json_schemas",
 ]
@@ -215,6 +215,10 @@ STATS_FIELDS: dict[str, tuple[str | None, str]] = {
     "framing_limited_steps": (None, "Samples where centred framing let the view cone override the angular "
                                     "limits (or, between samples, put the heading straight on the guide). "
                                     "Optional."),
+    "proof_rounds": (None, "Searches run until the path was proved valid between samples (1: the first path "
+                           "was; 0: no search ran). Optional (older plans lack it)."),
+    "forbidden_moves": (None, "Moves the proof between samples found invalid and forbade the search. Optional "
+                              "(older plans lack it)."),
 }
 #: The params added after the first plan documents: optional in a plan (the default when absent).
 OPTIONAL_PARAMS = ("smooth_motion", "a_max", "framing", "frame_offset_deg", "dead_zone_deg", "omega_max_deg",
@@ -423,6 +427,11 @@ class SceneRef(_Open):
 
     name: StrictStr = doc_field("The scene's name.")
     sha256: StrictStr = doc_field("SHA-256 (hex) of the scene's normalised document, canonical JSON.")
+
+
+#: :class:`~camtrack.plan.PlanStats` fields added after plans were first written: optional,
+#: their default when absent (older documents lack them).
+OPTIONAL_STATS = frozenset({"proof_rounds", "forbidden_moves"})
 
 
 def _stats_model() -> type[BaseModel]:

@@ -52,6 +52,8 @@ class PlanStats:
     outer_share: float = 0.0
     smoothed_samples: int = 0
     framing_limited_steps: int = 0
+    proof_rounds: int = 0
+    forbidden_moves: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

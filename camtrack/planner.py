@@ -17,6 +17,7 @@ import numpy as np
 
 from camtrack.errors import ParamsError, SceneError
 from camtrack.guide import SearchTimeout, plan_guide
+from camtrack.kernels.steps import Forbidden
 from camtrack.params import Params, Weights
 from camtrack.plan import Plan, PlanStats
 from camtrack.quality import motion_quality
@@ -34,6 +35,7 @@ from camtrack.tracking import (
 )
 from camtrack.tracking.framing import frame
 from camtrack.tracking.smoothing import smooth_motion
+from camtrack.tracking.proof import proved_search
 
 __all__ = ["DEFAULT_PLANNER", "PLANNERS", "guide_stopped", "legality_mode", "plan_tour", "track", "warm_up"]
 
@@ -63,15 +65,20 @@ def legality_mode(params: Params, planner: str) -> str:
 
 
 def _search(problem: TrackingProblem, planner: str, start: tuple[float, float] | None, deadline: Termination,
-            progress: Callable[[float], None] | None) -> tuple[SearchResult, int]:
-    """The search result and how often the beam planner widened its band (0 for the others)."""
+            progress: Callable[[float], None] | None, forbidden: Forbidden | None, memo: dict) -> SearchResult:
+    """One search of ``problem`` by ``planner``, skipping ``forbidden`` moves. ``memo`` carries
+    what later searches of the same problem reuse (the beam planner's BFP reference) and
+    ``beam_widenings``, the most the beam planner widened its band."""
     if planner == "bfp":
         return best_first_search(problem, start=start, queue=problem.params.queue, deadline=deadline,
-                                 progress=progress), 0
+                                 progress=progress, forbidden=forbidden)
     if planner == "beam":
-        out = beam_search(problem, start=start, deadline=deadline, progress=progress)
-        return out.result, out.widened
-    return optimal_search(problem, start=start, deadline=deadline, progress=progress), 0
+        out = beam_search(problem, start=start, deadline=deadline, progress=progress, forbidden=forbidden,
+                          references=memo.get("references"))
+        memo["references"] = out.references
+        memo["beam_widenings"] = max(memo.get("beam_widenings", 0), out.widened)
+        return out.result
+    return optimal_search(problem, start=start, deadline=deadline, progress=progress, forbidden=forbidden)
 
 
 def _postprocess(scene: Scene, trajectory: TargetTrajectory, problem: TrackingProblem, phi: np.ndarray,
@@ -124,7 +131,10 @@ def track(
     t0 = time.perf_counter()
     mode = legality_mode(params, planner)
     problem = TrackingProblem.build(scene, trajectory, params, weights, legality=mode)
-    res, widened = _search(problem, planner, start, Termination.of(deadline), progress)
+    stop = Termination.of(deadline)
+    memo: dict = {}
+    res, proof = proved_search(problem, lambda fb: _search(problem, planner, start, stop, progress, fb, memo),
+                               start=start, deadline=stop)
     t1 = time.perf_counter()
     phi, l = res.phi, res.l
     replaced = 0
@@ -149,8 +159,10 @@ def track(
         legality=mode,
         legality_evaluated=problem.validity.counts.evaluated,
         smoothed_segments=replaced,
-        beam_widenings=widened,
+        beam_widenings=memo.get("beam_widenings", 0),
         **motion,
+        proof_rounds=proof.rounds,
+        forbidden_moves=proof.forbidden,
     )
     return res, camera, stats
 

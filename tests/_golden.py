@@ -48,7 +48,10 @@ REPLANS = {
 
 
 def fingerprint(plan) -> dict:
-    """What a plan must keep: discrete figures exactly, floats to 1e-9."""
+    """What a plan must keep: discrete figures exactly, floats to 1e-9 (a case whose input is
+    refused: the error)."""
+    if isinstance(plan, Exception):
+        return {"error": f"{type(plan).__name__}: {plan}"}
     cols = np.column_stack([plan.t, plan.target, plan.camera]) if plan.n else np.zeros((0, 10))
     w = (np.arange(len(cols)) + 1.0) / max(len(cols), 1)
     s = plan.stats
@@ -88,7 +91,10 @@ def cases() -> dict:
             if overrides:
                 base = dict(scene.tour.params) if scene.tour is not None else {}
                 params = Params.from_dict({**base, **overrides})
-            return camtrack.plan_tour(scene, weights=Weights(**PAPER_CASES[case]), planner=planner, params=params)
+            try:
+                return camtrack.plan_tour(scene, weights=Weights(**PAPER_CASES[case]), planner=planner, params=params)
+            except camtrack.SceneError as e:  # e.g. a real map the guide cannot pass under the default radii
+                return e
         return run
 
     def make_replan(sid, case, planner, from_t, new_case):

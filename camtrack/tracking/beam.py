@@ -32,11 +32,13 @@ term ``w_time * f1`` of eq. (1) is the same for every complete path (see
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from camtrack.kernels.steps import Forbidden
 from camtrack.termination import Termination
 from camtrack.tracking.bfp import best_first_search
 from camtrack.tracking.optimal import optimal_search
@@ -64,6 +66,9 @@ class BeamOptions:
         Times the half width doubles after a band without a path, before the full DP.
     use_bfp : bool
         Whether BFP's path is a reference of the first band.
+    bfp_budget_s : float
+        Longest time BFP may take for that reference (seconds); a BFP stopped by it gives
+        the prefix it reached (a reference shorter than the tour holds its last value).
     """
 
     half_width_deg: float = 40.0
@@ -71,6 +76,7 @@ class BeamOptions:
     refine_tol: float = 0.005
     widenings: int = 1
     use_bfp: bool = True
+    bfp_budget_s: float = 0.03
 
     def check(self) -> None:
         """Raise ``ValueError`` on an option out of range."""
@@ -93,12 +99,16 @@ class BeamResult:
         Banded DP runs (the full DP not counted).
     columns : int
         (slice, direction) columns tabulated, of ``n_t * n_phi``.
+    references : list of ndarray
+        The references a later search of the same problem may start from (pass them back as
+        ``references``): BFP's tracking directions per slice and this search's path.
     """
 
     result: SearchResult
     widened: int
     rounds: int
     columns: int
+    references: list = field(default_factory=list)
 
 
 class _BandView:
@@ -164,6 +174,8 @@ def beam_search(
     deadline: float | Termination | None = None,
     progress: Callable[[float], None] | None = None,
     options: BeamOptions | None = None,
+    forbidden: Forbidden | None = None,
+    references: list[np.ndarray] | None = None,
 ) -> BeamResult:
     """The optimal planner's DP over a band of the grid, widened until it finds a path.
 
@@ -178,6 +190,12 @@ def beam_search(
     progress : callable or None
         Called with the fraction of slices done of the current DP run.
     options : BeamOptions, optional
+    forbidden : Forbidden, optional
+        Moves every DP run must skip (the proof's, :mod:`camtrack.tracking.proof`).
+    references : list of ndarray, optional
+        An earlier search's references of this problem (``BeamResult.references``): BFP
+        is not run again and the band starts around that search's path, refined no more
+        (the proof's later rounds, which differ from the first by a few forbidden moves).
 
     Returns
     -------
@@ -194,37 +212,51 @@ def beam_search(
     stop = Termination.of(deadline)
     refs = [_preferred(space, start)]
     expanded = generated = 0
-    if opts.use_bfp:
-        # BFP touches a thin tube of the space: on the fly, not from the tables
-        bfp = best_first_search(replace(problem, validity=table.exact), start=start, queue="two_level",
-                                deadline=stop)
-        if bfp.status in ("timeout", "cancelled"):
-            return BeamResult(bfp, 0, 0, int(table.columns_known()))
-        if len(bfp.phi):
-            refs.append(bfp.phi)
-        expanded, generated = bfp.expanded, bfp.generated
+    if references:
+        refs += [r for r in references if len(r)]
+        opts = replace(opts, refine_rounds=0)
+    elif opts.use_bfp:
+        reference, expanded, generated = _bfp_reference(problem, table, start, stop, opts.bfp_budget_s)
+        if stop.done():
+            return BeamResult(SearchResult(stop.reason() or "timeout", np.zeros(0), np.zeros(0), expanded, generated),
+                              0, 0, int(table.columns_known()))
+        if reference is not None:
+            refs.append(reference)
     half = math.radians(opts.half_width_deg)
     rounds = 0
     for widened in range(opts.widenings + 1):
         band = band_columns(space, refs, half * 2 ** widened)
         res = optimal_search(replace(problem, validity=_BandView(table, band)), start=start, deadline=stop,
-                             progress=progress)
+                             progress=progress, forbidden=forbidden)
         rounds += 1
         expanded, generated = expanded + res.expanded, generated + res.generated
         if res.status in ("timeout", "cancelled"):
             return BeamResult(_counted(res, expanded, generated), widened, rounds, table.columns_known())
         if res.status == "ok":
-            res, extra = _refine(problem, table, res, refs, half * 2 ** widened, start, stop, progress, opts)
+            res, extra = _refine(problem, table, res, refs, half * 2 ** widened, start, stop, progress, opts,
+                                 forbidden)
             rounds += extra[0]
             return BeamResult(_counted(res, expanded + extra[1], generated + extra[2]), widened, rounds,
-                              table.columns_known())
-    res = optimal_search(problem, start=start, deadline=stop, progress=progress)
+                              table.columns_known(), [*refs[1:], res.phi])
+    res = optimal_search(problem, start=start, deadline=stop, progress=progress, forbidden=forbidden)
     return BeamResult(_counted(res, expanded + res.expanded, generated + res.generated), opts.widenings + 1,
-                      rounds, table.columns_known())
+                      rounds, table.columns_known(), [*refs[1:], res.phi])
+
+
+def _bfp_reference(problem: TrackingProblem, table: TableChecker, start, stop: Termination,
+                   budget_s: float) -> tuple[np.ndarray | None, int, int]:
+    """BFP's path (or the prefix it reached within ``budget_s``) as a band reference, and
+    its expanded / generated counts. BFP touches a thin tube of the space: on the fly, not
+    from the tables."""
+    own = time.monotonic() + budget_s
+    limit = Termination(own if stop.deadline is None else min(own, stop.deadline), stop.cancel)
+    bfp = best_first_search(replace(problem, validity=table.exact), start=start, queue="two_level", deadline=limit)
+    return (bfp.phi if len(bfp.phi) else None), bfp.expanded, bfp.generated
 
 
 def _refine(problem: TrackingProblem, table: TableChecker, res: SearchResult, refs: list[np.ndarray], half: float,
-            start, stop: Termination, progress, opts: BeamOptions) -> tuple[SearchResult, tuple[int, int, int]]:
+            start, stop: Termination, progress, opts: BeamOptions, forbidden: Forbidden | None
+            ) -> tuple[SearchResult, tuple[int, int, int]]:
     """Re-centre the band on the DP's path while the cost improves: (best result, (runs,
     expanded, generated) spent)."""
     space = problem.space
@@ -236,7 +268,7 @@ def _refine(problem: TrackingProblem, table: TableChecker, res: SearchResult, re
             break  # the band constrained the path nowhere
         band = band_columns(space, [*refs, best.phi], half)
         nxt = optimal_search(replace(problem, validity=_BandView(table, band)), start=start, deadline=stop,
-                             progress=progress)
+                             progress=progress, forbidden=forbidden)
         runs += 1
         expanded, generated = expanded + nxt.expanded, generated + nxt.generated
         if nxt.status != "ok":  # a timeout: keep the path found so far

@@ -8,16 +8,19 @@ instant between the samples. The limits are the caller's, not the plan's, when g
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from camtrack.params import Params
-from camtrack.plan import Plan
 from camtrack.scene import Scene
 from camtrack.validate import samples as sc
 from camtrack.validate.cone import CONE_DEPTH, cone_interval_violations
-from camtrack.validate.interim import caller_is_sample_only
 from camtrack.validate.motion import Motion, capsule_violations, range_interval_violations, speed_interval_violations
 from camtrack.validate.report import ValidationReport, Violation
+
+if TYPE_CHECKING:  # the planners' proof (camtrack.tracking.proof) uses this package; camtrack.plan uses them
+    from camtrack.plan import Plan
 
 __all__ = ["interval_violations", "limits_violations", "validate_plan"]
 
@@ -134,7 +137,7 @@ def _position(v: Violation) -> tuple[int, float]:
 
 
 def validate_plan(scene: Scene, plan: Plan, params: Params | None = None, *, waypoints: np.ndarray | None = None,
-                  continuous: bool | None = None) -> ValidationReport:
+                  continuous: bool = True) -> ValidationReport:
     """Check a plan exactly, at its samples and at every instant between them.
 
     At every sample: the plan's stated ``dt`` is its samples' spacing (and they start at
@@ -161,16 +164,13 @@ def validate_plan(scene: Scene, plan: Plan, params: Params | None = None, *, way
     waypoints : ndarray, shape (k, 2), optional
         The tour's waypoints; None uses the plan's.
     continuous : bool, optional
-        Check every instant between samples (True) or the samples only (False, the old
-        checks, kept for the interim only). None means True, except for the call sites
-        listed in :mod:`camtrack.validate.interim`.
+        Check every instant between samples (True, the default) or the samples only
+        (False; the report then says so).
 
     Returns
     -------
     ValidationReport
     """
-    if continuous is None:
-        continuous = not caller_is_sample_only(1)
     limits = params if params is not None else plan.params
     wps = plan.waypoints if waypoints is None else np.asarray(waypoints, dtype=float).reshape(-1, 2)
     out: list[Violation] = []
