@@ -5,7 +5,8 @@ the number of time steps is at least ``L / (guide_speed * dt)``; every step hold
 (phi, l) slice of ``n_phi * n_l`` configurations; the planners keep about
 :data:`BYTES_PER_NODE` bytes per configuration (visited / parent / legality tables / DP
 back-pointers). :func:`check_size` refuses what passes the limits, naming the parameter to
-change and by how much.
+change and by how much. :func:`check_speed` refuses a grid that caps the camera below the
+guide's speed (:func:`speed_caps`).
 
 Examples
 --------
@@ -28,7 +29,8 @@ from camtrack.errors import ParamsError
 from camtrack.params import Params
 from camtrack.scene import Scene
 
-__all__ = ["BYTES_PER_NODE", "SearchSize", "SizeLimits", "check_size", "estimate"]
+__all__ = ["BYTES_PER_NODE", "SearchSize", "SizeLimits", "SpeedCaps", "check_size", "check_speed", "estimate",
+           "speed_caps"]
 
 #: Bytes the planners keep per configuration of the (t, phi, l) grid.
 BYTES_PER_NODE = 8
@@ -135,3 +137,68 @@ def check_size(size: SearchSize, params: Params, limits: SizeLimits = SizeLimits
 def _slice_nodes(params: Params, dphi_deg: float) -> int:
     n_phi, n_l = grid_shape(replace(params, dphi_deg=dphi_deg))
     return n_phi * n_l
+
+
+@dataclass(frozen=True)
+class SpeedCaps:
+    """How fast the search's grid lets the camera move relative to the guide.
+
+    The search moves phi and l by at most one grid step per time step, so the camera's
+    motion around the guide is capped at ``l * dphi / dt`` (largest at ``l_max``) and its
+    motion toward or away from the guide at ``dl / dt``, whatever ``v_max`` allows.
+
+    Attributes
+    ----------
+    dt : float
+        The time step (s).
+    dl : float
+        The view-distance grid step (scene units).
+    turn : float
+        ``l_max * dphi / dt``, the fastest motion around the guide (scene units/s).
+    radial : float
+        ``dl / dt``, the fastest motion toward or away from the guide (scene units/s).
+    """
+
+    dt: float
+    dl: float
+    turn: float
+    radial: float
+
+    @property
+    def cap(self) -> float:
+        """The smaller of :attr:`turn` and :attr:`radial`."""
+        return min(self.turn, self.radial)
+
+
+def speed_caps(params: Params) -> SpeedCaps:
+    """The :class:`SpeedCaps` of ``params``' grid and time step."""
+    _, n_l = grid_shape(params)
+    dt = params.time_step
+    dl = (params.l_max - params.l_min) / max(n_l - 1, 1)
+    return SpeedCaps(dt, dl, params.l_max * params.dphi / dt, dl / dt)
+
+
+def check_speed(params: Params, units: str = "units") -> None:
+    """Refuse a grid and time step that cap the camera's motion relative to the guide
+    below the guide's speed (the camera could not keep up with a guide walking past it).
+
+    Raises
+    ------
+    ParamsError
+        ``params.dt`` (or ``params.dphi_deg`` when ``dt`` is derived), with the caps, the
+        guide's speed and the largest ``dt`` that fits, in ``units``.
+    """
+    caps = speed_caps(params)
+    need = params.guide_speed
+    if caps.cap >= need * (1 - 1e-9):
+        return
+    what = (f"around the guide at most l_max * dphi / dt = {caps.turn:.3g} {units}/s" if caps.turn <= caps.radial
+            else f"toward or away from the guide at most dl / dt = {caps.radial:.3g} {units}/s")
+    fits = min(params.l_max * params.dphi, caps.dl) / need
+    derived = params.dt is None
+    fix = (f"give dt <= {fits:.3g} s, or raise v_max (now {params.v_max:g} {units}/s)" if derived
+           else f"lower dt to at most {fits:.3g} s, or leave dt unset to derive it from v_max")
+    raise ParamsError("params.v_max" if derived else "params.dt",
+                      f"the search moves phi and l by one grid step per time step (dt = {caps.dt:.4g} s"
+                      f"{' = dp / v_max' if derived else ''}, dphi_deg = {params.dphi_deg:g}, dl = {caps.dl:.3g} "
+                      f"{units}), so the camera moves {what}, slower than the guide's {need:g} {units}/s: {fix}")

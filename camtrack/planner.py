@@ -13,7 +13,9 @@ from dataclasses import replace
 
 import numpy as np
 
+from camtrack.defaults import scene_defaults
 from camtrack.errors import ParamsError, SceneError
+from camtrack.estimate import SizeLimits, check_size, check_speed, estimate
 from camtrack.guide import SearchTimeout, plan_guide
 from camtrack.params import Params, Weights
 from camtrack.plan import Plan, PlanStats
@@ -131,6 +133,7 @@ def plan_tour(
     start: tuple[float, float] | None = None,
     deadline: float | Termination | None = None,
     progress: Callable[[float], None] | None = None,
+    limits: SizeLimits | None = None,
 ) -> Plan:
     """Plan the guide's path and the camera's tracking motion for a tour.
 
@@ -139,8 +142,12 @@ def plan_tour(
     scene : Scene
     waypoints : ndarray, shape (k, 2), optional
         Defaults to the scene's tour.
-    weights, params : optional
-        Defaults reproduce the paper's setting.
+    weights : Weights, optional
+        Defaults to :class:`Weights`' (the paper's case (b)).
+    params : Params, optional
+        Defaults to the scene's (:func:`camtrack.defaults.scene_defaults`: its tour's stated
+        parameters over the defaults of its units and scale; the paper scenes state the
+        paper's). To change a few fields, use :func:`camtrack.defaults.effective_params`.
     planner : {"bfp", "optimal"}
     start : (phi, l), optional
         The camera's initial relative configuration (radians, units).
@@ -149,6 +156,8 @@ def plan_tour(
         cancellation event); the plan then ends with status ``timeout`` or ``cancelled``.
     progress : callable, optional
         Called with a fraction in [0, 1] during the tracking search.
+    limits : SizeLimits, optional
+        Caps on the search, checked before any search (default :class:`SizeLimits`).
 
     Returns
     -------
@@ -161,11 +170,12 @@ def plan_tour(
     SceneError
         An invalid or unreachable waypoint (``GuideError``), naming it.
     ParamsError
-        Inconsistent parameters, naming the field.
+        Inconsistent parameters, a search past ``limits``, or a grid and time step that
+        cap the camera below the guide's speed, naming the field (before any search).
     """
     t0 = time.perf_counter()
     if params is None:
-        params = Params.from_dict(dict(scene.tour.params)) if scene.tour is not None else Params()
+        params = scene_defaults(scene)
     params.check()
     weights = weights or Weights()
     if planner not in PLANNERS:
@@ -178,6 +188,8 @@ def plan_tour(
             params = replace(params, guide_heading_deg=scene.tour.heading_deg)
     stop = Termination.of(deadline)
     wps = np.asarray(waypoints, dtype=float).reshape(-1, 2)
+    check_size(estimate(scene, wps, params), params, limits or SizeLimits())
+    check_speed(params, scene.units or "units")
     resolved = params.resolved()
     try:
         guide = plan_guide(scene, wps, params, deadline=stop)

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from camtrack.defaults import effective_params
 from camtrack.errors import RequestError, prefixed
 from camtrack.params import Params, ParamsError, Weights
 from camtrack.plan import Plan
@@ -31,6 +32,8 @@ class PlanRequest:
         None plans the scene's default tour.
     weights : Weights
     params : Params
+        The request's ``params`` over the scene's defaults
+        (:func:`camtrack.defaults.effective_params`).
     planner : {"bfp", "optimal"}
     start : (phi, l) or None
         Radians and units.
@@ -76,11 +79,7 @@ class PlanRequest:
                 raise RequestError(prefixed("scene", e.where), e.message) from None
         try:
             weights = Weights.from_dict(doc.get("weights"))
-            raw_params = doc.get("params")
-            if raw_params is not None and not isinstance(raw_params, dict):
-                raise ParamsError("params", f"must be an object, got {type(raw_params).__name__}")
-            base = dict(scene.tour.params) if scene.tour is not None else {}
-            params = Params.from_dict({**base, **(raw_params or {})})
+            params = effective_params(scene, doc.get("params"))
         except ParamsError as e:
             raise RequestError(e.where, e.message) from None
         planner = doc.get("planner", "bfp")

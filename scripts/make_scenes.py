@@ -89,6 +89,12 @@ def _check(doc: dict) -> bool:
     return True
 
 
+#: The paper's stated setting (section 5), so the paper scenes plan with it and not with the
+#: scale-derived defaults (whose dt would follow from v_max): a fixed dt of 0.5 s.
+PAPER_PARAMS = {"dt": 0.5, "guide_speed": 1.0, "v_max": 6.3, "l_min": 12.0, "l0": 20.0, "l_max": 60.0,
+                "dphi_deg": 3.0, "fov_half_angle_deg": 15.0, "phi_range_deg": 220.0, "grid": [128, 128]}
+
+
 def paper_scene(name: str, desc: str, wps: list[list[float]], length: float, n_obs: int, seed0: int) -> dict:
     wps = _fit_length(wps, length)
     path = shapely.LineString(wps)
@@ -100,7 +106,7 @@ def paper_scene(name: str, desc: str, wps: list[list[float]], length: float, n_o
             "bounds": [0, 0, 128, 128],
             "obstacles": [{"id": f"o{i + 1}", "polygon": _poly(g), "blocks": "both", "height": 2.5}
                           for i, g in enumerate(obs)],
-            "tour": {"waypoints": wps, "heading_deg": 90.0},
+            "tour": {"waypoints": wps, "heading_deg": 90.0, "params": dict(PAPER_PARAMS)},
         }
         print(f"{name}: seed {seed}, {len(obs)} obstacles")
         if _check(doc):

@@ -10,7 +10,8 @@ import pytest
 
 import camtrack
 from camtrack import ParamsError, Scene
-from camtrack.defaults import param_specs, scene_defaults, scene_scale
+from camtrack.defaults import scene_defaults, scene_scale
+from camtrack.specs import param_specs
 from camtrack.estimate import SizeLimits, check_size, estimate
 from camtrack.tracking import TargetTrajectory, TrackingSpace
 
@@ -20,9 +21,13 @@ def _scene(units: str, size: float) -> Scene:
 
 
 def test_paper_scenes_get_the_papers_numbers():
-    p = scene_defaults(camtrack.bundled_scene("paper-fig4"))
+    sc = camtrack.bundled_scene("paper-fig4")
+    p = scene_defaults(sc)
     assert (p.l_min, p.l0, p.l_max, p.dphi_deg, p.fov_half_angle_deg) == (12.0, 20.0, 60.0, 3.0, 15.0)
-    assert p.dt is None and math.isclose(p.time_step, p.step / p.v_max)
+    assert p.dt == 0.5  # the paper's stated time step, from the scene's tour
+    bare = scene_defaults(replace(sc, tour=replace(sc.tour, params={})))
+    assert bare.dt is None and math.isclose(bare.time_step, bare.step / bare.v_max)
+    assert replace(bare, dt=0.5, guide_heading_deg=None) == camtrack.Params()  # unit-less 128: the paper's set
 
 
 def test_metric_scenes_get_human_scale_in_their_unit():

@@ -3,7 +3,7 @@
 - ``GET /api/scenes/{id}/defaults``: ``{"params": ..., "weights": ..., "specs": [...],
   "scale": ...}``: the scene's scale-aware default parameters
   (:func:`camtrack.defaults.scene_defaults`) and every parameter's unit, range, step and
-  group (:func:`camtrack.defaults.param_specs`); the page builds its controls from them.
+  group (:func:`camtrack.specs.param_specs`); the page builds its controls from them.
 - ``GET /api/scenes/{id}/standable?guide_radius=r``: where a guide of radius ``r`` cannot
   stand: the obstacles grown by ``r`` and the bounds' margin of ``r`` (shapely), as
   polygons ``[[exterior, *holes], ...]`` simplified for drawing.
@@ -26,7 +26,8 @@ from app.catalog import SCENE_ID_PATTERN, SceneCatalog
 from app.deps import get_catalog
 from app.errors import NotFound, ServiceFieldError
 from app.schemas import Message
-from camtrack.defaults import param_specs, scene_defaults, scene_scale
+from camtrack.defaults import scene_defaults, scene_scale
+from camtrack.specs import param_specs
 from camtrack.params import Weights
 from camtrack.scene import Scene
 
