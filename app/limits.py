@@ -15,7 +15,7 @@ from starlette.exceptions import HTTPException
 from starlette.responses import JSONResponse
 
 from app.errors import LimitError
-from camtrack.estimate import SearchSize, SizeLimits, check_size, estimate
+from camtrack.estimate import SearchSize, SizeLimits, check_size, check_speed, estimate
 from camtrack.params import Params
 from camtrack.scene import Scene, SceneError, SceneLimits, count_points
 
@@ -127,9 +127,11 @@ def size_limits(settings: Any) -> SizeLimits:
 def check_search_size(scene: Scene, waypoints: Any, params: Params, settings: Any) -> SearchSize:
     """Estimate the search of touring ``waypoints`` (None: the scene's tour) and refuse it
     at once when it passes the limits: the library's :class:`ParamsError` names the
-    parameter to change, the estimate and the limit (422). Returns the estimate."""
+    parameter to change, the estimate and the limit (422); so is a grid and time step that
+    cap the camera below the guide's speed. Returns the estimate."""
     if waypoints is None:
         waypoints = scene.tour.waypoints if scene.tour is not None else ()
     size = estimate(scene, waypoints, params)
     check_size(size, params, size_limits(settings))
+    check_speed(params, scene.units or "units")
     return size

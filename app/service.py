@@ -37,7 +37,7 @@ import orjson
 from app.catalog import SceneCatalog
 from app.errors import ClientGone, PlanNotFound, PlanTimeout, SceneConflict, ServiceBusy
 from app.events import EventBus
-from app.limits import check_inline_scene, check_search_size, limit_params, scene_limits
+from app.limits import check_inline_scene, check_search_size, limit_params, scene_limits, size_limits
 from app.logs import set_plan_id
 from app.metrics import Metrics
 from app.planning import PlanningPool
@@ -356,7 +356,7 @@ class PlanService:
 
         def work(stop: Termination) -> SavedPlan:
             self._prepare(req.scene)
-            plan = self._search(req.planner, lambda: req.run(deadline=stop))
+            plan = self._search(req.planner, lambda: req.run(deadline=stop, limits=size_limits(self.settings)))
             return self._store(plan, opts, scene_id=req.scene_id, scene_json=scene_json)
 
         saved = await self._run(work, opts)

@@ -39,7 +39,8 @@ __all__ = [
     "CameraState", "FailureDocument", "FailureReasons", "GeoJSONDocument", "GeoJSONFeature", "ObstacleDocument",
     "PARAM_FIELDS", "ParamsOverrides", "PlanDocument", "PlanParams", "PlanRequestDocument", "PlanStatsDocument",
     "PlanWeights", "REQUEST_SCHEMA", "ReplannedFrom", "STATS_FIELDS", "Sample", "SceneDocument", "SceneRef",
-    "StartDocument", "TargetState", "TourDocument", "WEIGHT_FIELDS", "WeightsOverrides", "json_schemas",
+    "StartDocument", "SuggestionDocument", "TargetState", "TourDocument", "WEIGHT_FIELDS", "WeightsOverrides",
+    "json_schemas",
 ]
 
 #: Name of the request document's schema (the request carries no ``schema`` member).
@@ -404,6 +405,15 @@ class FailureReasons(_Open):
     speed: Count = doc_field("Beyond the camera's speed bound.")
 
 
+class SuggestionDocument(_Open):
+    """A change to one parameter with which an infeasible tour plans ok."""
+
+    param: StrictStr = doc_field("The parameter to change (a params field).")
+    value: Number = doc_field("The value to give it (in the parameter's unit).")
+    unit: StrictStr | None = doc_field("The value's unit (scene units, scene units/s or deg).", None)
+    message: StrictStr = doc_field("A sentence for people, with the unit.")
+
+
 class FailureDocument(_Open):
     """Where and why a plan is not ok."""
 
@@ -411,6 +421,9 @@ class FailureDocument(_Open):
     t: NonNegative = doc_field("Its time.", unit="s")
     reasons: FailureReasons = doc_field("Why candidates were rejected there.")
     message: StrictStr = doc_field("A sentence for people.")
+    suggestion: SuggestionDocument | None = doc_field(
+        "Optional: the nearest change to one parameter with which the same tour plans ok (verified by planning "
+        "it); omitted when none was searched for or found.", None)
 
 
 class ReplannedFrom(_Open):

@@ -168,8 +168,10 @@ class Plan:
         f = doc.get("failure")
         failure = None
         if isinstance(f, dict):
+            sug = f.get("suggestion")
             failure = SearchFailure(int(f.get("time_index", 0)), float(f.get("t", 0.0)),
-                                    dict(f.get("reasons") or {}), str(f.get("message", "")))
+                                    dict(f.get("reasons") or {}), str(f.get("message", "")),
+                                    dict(sug) if isinstance(sug, dict) else None)
         interpolation = doc.get("interpolation", "linear")
         if interpolation not in INTERPOLATIONS:
             raise PlanError("interpolation", f"must be one of {', '.join(INTERPOLATIONS)}, got {interpolation!r}")

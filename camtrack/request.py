@@ -5,17 +5,21 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from dataclasses import replace as dc_replace
 from typing import Any
 
 import numpy as np
 
 from camtrack.defaults import effective_params
 from camtrack.errors import RequestError, prefixed
+from camtrack.estimate import SizeLimits
 from camtrack.params import Params, ParamsError, Weights
 from camtrack.plan import Plan
 from camtrack.planner import PLANNERS, plan_tour
 from camtrack.scene import Scene, SceneError
 from camtrack.scene.waypoints import check_waypoints, parse_waypoints
+from camtrack.suggest import suggest_fix
+from camtrack.termination import Termination
 
 __all__ = ["PlanRequest", "RequestError"]
 
@@ -113,7 +117,20 @@ class PlanRequest:
             start = (math.radians(phi_deg), float(lval))
         return cls(scene, sid, wps, weights, params, planner, start)
 
-    def run(self, *, deadline: float | None = None, progress: Callable[[float], None] | None = None) -> Plan:
-        """Plan this request (see :func:`camtrack.plan_tour`)."""
-        return plan_tour(self.scene, waypoints=self.waypoints, weights=self.weights, params=self.params,
-                         planner=self.planner, start=self.start, deadline=deadline, progress=progress)
+    def run(self, *, deadline: float | Termination | None = None, progress: Callable[[float], None] | None = None,
+            limits: SizeLimits | None = None, suggest: bool = True) -> Plan:
+        """Plan this request (see :func:`camtrack.plan_tour`; ``limits`` caps the search).
+
+        An infeasible plan's failure carries a verified suggestion when ``suggest`` and one
+        is found within its budget (:func:`camtrack.suggest.suggest_fix`, which also keeps
+        to ``deadline``).
+        """
+        plan = plan_tour(self.scene, waypoints=self.waypoints, weights=self.weights, params=self.params,
+                         planner=self.planner, start=self.start, deadline=deadline, progress=progress, limits=limits)
+        if not suggest or plan.status != "infeasible" or plan.failure is None:
+            return plan
+        fix = suggest_fix(self.scene, waypoints=self.waypoints, weights=self.weights, params=self.params,
+                          planner=self.planner, start=self.start, termination=Termination.of(deadline))
+        if fix is None:
+            return plan
+        return dc_replace(plan, failure=dc_replace(plan.failure, suggestion=fix))

@@ -7,7 +7,7 @@ from pathlib import PurePosixPath
 from typing import Annotated, Any
 
 import orjson
-from fastapi import APIRouter, Depends, HTTPException, Path, Request, Response
+from fastapi import APIRouter, Depends, HTTPException, Path, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 from starlette.datastructures import UploadFile
 from starlette.formparsers import MultiPartException, MultiPartParser
@@ -18,6 +18,7 @@ from app.errors import ServiceFieldError
 from app.limits import scene_limits
 from app.text import check_name, check_scene_text
 from app.schemas import GeoJSONDocument, Message, SceneDocument, SceneList, ScenePublic, SceneUpload
+from camtrack.defaults import scene_defaults
 from camtrack.scene import Scene, SceneError, SceneLimits, geojson_to_scene, houseexpo_to_scene, parse_scene_bytes
 
 router = APIRouter(prefix="/api/scenes", tags=["scenes"])
@@ -123,12 +124,21 @@ def list_scenes(catalog: SceneCatalog = Depends(get_catalog)) -> dict:
 
 
 @router.get("/{scene_id}", response_model=SceneDocument, summary="The full camtrack.scene/1 document",
+            description="With `defaults=true` the document carries one more top-level member, `defaults`: the "
+                        "parameters the scene is planned with when a request gives none (units, ranges and steps "
+                        "at `/api/scenes/{id}/defaults`, which the `Link` header names).",
             responses={404: {"model": Message}})
-def get_scene(scene_id: SceneId, catalog: SceneCatalog = Depends(get_catalog)) -> Response:
+def get_scene(scene_id: SceneId, catalog: SceneCatalog = Depends(get_catalog),
+              defaults: Annotated[bool, Query(description="add the scene's effective default params")] = False
+              ) -> Response:
     scene = catalog.get(scene_id)
     if scene is None:
         raise HTTPException(404, f"no scene with id {scene_id!r}")
-    return Response(orjson.dumps(scene.to_dict()), media_type="application/json")
+    doc = scene.to_dict()
+    if defaults:
+        doc["defaults"] = scene_defaults(scene).to_dict()
+    return Response(orjson.dumps(doc), media_type="application/json",
+                    headers={"Link": f'</api/scenes/{scene_id}/defaults>; rel="describedby"'})
 
 
 @router.post("", status_code=201, response_model=ScenePublic, openapi_extra=_UPLOAD_BODY,

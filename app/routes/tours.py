@@ -22,7 +22,8 @@ from app.deps import get_catalog, require_api_key
 from app.errors import NotFound, ServiceFieldError
 from app.schemas import Message, ParamsIn, WeightsIn
 from app.tours import NAME_MAX, TOUR_ID_PATTERN, Tour, TourStore, clean_name
-from camtrack.params import Params, Weights
+from camtrack.defaults import effective_params
+from camtrack.params import Weights
 from camtrack.request import PlanRequest
 from camtrack.scene.waypoints import parse_waypoints
 
@@ -98,7 +99,7 @@ def _checked(body: TourIn, request: Request, catalog: SceneCatalog) -> tuple[str
         if raw["waypoints"]:
             parse_waypoints(raw["waypoints"], min_count=1)
         Weights.from_dict(raw["weights"])
-        Params.from_dict(raw["params"])
+        effective_params(scene, raw["params"])
     return name, raw
 
 

@@ -35,15 +35,23 @@ class SearchFailure:
         Rejected candidates at that slice per reason (bounds, collision, occlusion, speed),
         each candidate counted once under the first check it failed.
     message : str
+    suggestion : dict or None
+        The nearest change to one parameter with which the same tour plans ok, verified by
+        planning it (:func:`camtrack.suggest.suggest_fix`): ``{"param", "value", "unit",
+        "message"}``; None when none was searched for or found.
     """
 
     time_index: int
     t: float
     reasons: dict[str, int]
     message: str
+    suggestion: dict | None = None
 
     def to_dict(self) -> dict:
-        return {"time_index": self.time_index, "t": self.t, "reasons": dict(self.reasons), "message": self.message}
+        d = {"time_index": self.time_index, "t": self.t, "reasons": dict(self.reasons), "message": self.message}
+        if self.suggestion is not None:
+            d["suggestion"] = dict(self.suggestion)
+        return d
 
 
 @dataclass(frozen=True)
