@@ -11,16 +11,18 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from camtrack.bundled import bundled_scene, bundled_scenes
+from camtrack.defaults import scene_defaults, scene_scale
 from camtrack.errors import FieldError
 from camtrack.plan import Plan
 from camtrack.request import PlanRequest
 from camtrack.scene import Scene
 from camtrack.scene.loaders import load_scene
+from camtrack.specs import param_specs
+from camtrack.termination import Termination
 from camtrack.validate import validate_plan
 
 __all__ = ["main"]
@@ -74,42 +76,133 @@ def _lookup(scene_id: str) -> Scene | None:
     return bundled_scene(scene_id)
 
 
-def _summary(plan) -> str:
+def _summary(plan, units: str = "units") -> str:
     s = plan.stats
     line = (f"{plan.status}: {plan.n} samples over {plan.t[-1] if plan.n else 0:.1f} s, planner {plan.planner}, "
-            f"cost {s.cost:.1f}, camera path {s.camera_path_length:.1f}, max speed {s.max_camera_speed:.2f}/s; "
-            f"planned in {s.planning_ms:.1f} ms (guide {s.guide_ms:.1f}, tracking {s.tracking_ms:.1f}, "
-            f"post {s.postprocess_ms:.1f}); {s.expanded} expanded, {s.generated} generated")
+            f"cost {s.cost:.1f}, camera path {s.camera_path_length:.1f} {units}, max speed "
+            f"{s.max_camera_speed:.2f} {units}/s; planned in {s.planning_ms:.1f} ms (guide {s.guide_ms:.1f}, "
+            f"tracking {s.tracking_ms:.1f}, post {s.postprocess_ms:.1f}); {s.expanded} expanded, "
+            f"{s.generated} generated")
     if plan.failure is not None:
         line += f"\n  {plan.failure.message}"
+        sug = plan.failure.suggestion
+        if sug:
+            line += f"\n  suggestion: {sug['message']} (try --param {sug['param']}={sug['value']:g})"
     return line
 
 
-def cmd_plan(args: argparse.Namespace) -> int:
+#: The deadline of ``camtrack plan`` unless ``--deadline`` gives another (s).
+DEFAULT_DEADLINE_S = 60.0
 
+
+def _value(text: str) -> Any:
+    """A ``--param`` / ``--weights`` value: JSON (numbers, true, null, [a, b]), ``a,b`` for a
+    pair, ``none`` for null, else the text itself (a choice such as ``single``)."""
+    t = text.strip()
+    if t.lower() in ("none", "null"):
+        return None
+    if t.lower() in ("true", "false"):
+        return t.lower() == "true"
+    if "," in t and not t.startswith("["):
+        t = f"[{t}]"
     try:
-        if args.request:
-            doc = _read_json(args.request)
-            req = PlanRequest.from_dict(doc, scene_lookup=_lookup)
-        elif args.scene:
-            scene = _lookup(args.scene) if not Path(args.scene).exists() else load_scene(args.scene)
-            if scene is None:
-                return _fail(f"{args.scene}: no such file or bundled scene")
-            doc: dict[str, Any] = {"scene": scene.to_dict()}
-            if args.planner:
-                doc["planner"] = args.planner
-            req = PlanRequest.from_dict(doc, scene_lookup=_lookup)
-        else:
-            return _fail("give a SCENE or --request REQUEST.json")
-        if args.planner and args.request:
+        return json.loads(t)
+    except json.JSONDecodeError:
+        return text.strip()
 
-            req = replace(req, planner=args.planner)
-        progress = _Progress("planning")
+
+def _assignments(items: list[str] | None, option: str) -> dict[str, Any]:
+    """``["l_min=2", "v_max=3"]`` (each may also hold several, comma- or space-separated
+    for weights) as a dict; a malformed item is a ValueError naming ``option``."""
+    out: dict[str, Any] = {}
+    for item in items or []:
+        parts = item.split() if option == "--weights" else [item]
+        if option == "--weights" and len(parts) == 1 and item.count("=") > 1:
+            parts = item.split(",")
+        for part in parts:
+            name, eq, value = part.partition("=")
+            if not eq or not name.strip() or not value.strip():
+                raise ValueError(f"{option} {part!r}: expected NAME=VALUE")
+            out[name.strip()] = _value(value)
+    return out
+
+
+def _waypoints(text: str) -> list[list[float]]:
+    """``"x,y x,y ..."`` (or ``;``-separated) as ``[[x, y], ...]``."""
+    out = []
+    for k, pair in enumerate(text.replace(";", " ").split()):
+        xs = pair.split(",")
         try:
-            plan = req.run(progress=progress)
+            if len(xs) != 2:
+                raise ValueError
+            out.append([float(xs[0]), float(xs[1])])
+        except ValueError:
+            raise ValueError(f"--waypoints: point {k + 1} {pair!r} is not x,y") from None
+    if len(out) < 2:
+        raise ValueError(f"--waypoints: need at least 2 points \"x,y x,y ...\", got {len(out)}")
+    return out
+
+
+def _named(e: FieldError, params: dict[str, Any], weights: dict[str, Any]) -> str:
+    """A field error, naming the command-line option when the field came from one."""
+    head, _, rest = e.where.partition(".")
+    name = rest.split(".")[0].split("[")[0]
+    if head == "params" and name in params:
+        return f"--param {name}={params[name]}: {e.message}"
+    if head == "weights" and name in weights:
+        return f"--weights {name}={weights[name]}: {e.message}"
+    if head == "waypoints":
+        return f"--waypoints: {e}"
+    return str(e)
+
+
+def _plan_doc(args: argparse.Namespace, params: dict[str, Any], weights: dict[str, Any]) -> dict[str, Any] | None:
+    """The plan request of the command line: ``--request``'s, or SCENE's; the options over it."""
+    if args.request:
+        doc = _read_json(args.request)
+        if not isinstance(doc, dict):
+            raise ValueError(f"{args.request}: a plan request must be a JSON object")
+    elif args.scene:
+        scene = _lookup(args.scene) if not Path(args.scene).exists() else load_scene(args.scene)
+        if scene is None:
+            return None
+        doc = {"scene": scene.to_dict()}
+    else:
+        raise ValueError("give a SCENE or --request REQUEST.json")
+    if args.waypoints is not None:
+        doc["waypoints"] = _waypoints(args.waypoints)
+    if params:
+        doc["params"] = {**(doc.get("params") or {}), **params}
+    if weights:
+        doc["weights"] = {**(doc.get("weights") or {}), **weights}
+    if args.planner:
+        doc["planner"] = args.planner
+    return doc
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    """Plan SCENE's tour (or ``--waypoints``) or a request document, the options over it."""
+    try:
+        params = _assignments(args.param, "--param")
+        weights = _assignments(args.weights, "--weights")
+        if args.deadline is not None and not args.deadline > 0:
+            raise ValueError(f"--deadline {args.deadline:g}: must be > 0 seconds")
+    except ValueError as e:
+        return _fail(str(e))
+    try:
+        doc = _plan_doc(args, params, weights)
+        if doc is None:
+            return _fail(f"{args.scene}: no such file or bundled scene")
+        req = PlanRequest.from_dict(doc, scene_lookup=_lookup)
+        progress = _Progress("planning")
+        stop = Termination.after(args.deadline if args.deadline is not None else DEFAULT_DEADLINE_S)
+        try:
+            plan = req.run(progress=progress, deadline=stop)
         finally:
             progress.close()
-    except (FieldError, ValueError) as e:
+    except FieldError as e:
+        return _fail(_named(e, params, weights))
+    except ValueError as e:
         return _fail(str(e))
     text = json.dumps(plan.to_dict(), indent=None if args.compact else 1)
     if args.out:
@@ -117,7 +210,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(text + "\n")
     if not args.quiet:
-        print(_summary(plan), file=sys.stderr)
+        print(_summary(plan, req.scene.units or "units"), file=sys.stderr)
     return 0 if plan.status == "ok" else 3
 
 
@@ -152,7 +245,29 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_scenes(args: argparse.Namespace) -> int:
-
+    """List the bundled scenes; with ``--defaults SCENE``, the parameters SCENE is planned
+    with when a request gives none, with their units."""
+    if args.defaults:
+        try:
+            scene = _lookup(args.defaults) if not Path(args.defaults).exists() else load_scene(args.defaults)
+        except (FieldError, ValueError) as e:
+            return _fail(str(e))
+        if scene is None:
+            return _fail(f"{args.defaults}: no such file or bundled scene")
+        scale = scene_scale(scene)
+        kind = "metric: human scale" if scale.metric else f"unit-less: the paper's set x {scale.factor:g}"
+        print(f"{scene.name}: {scene.width:g} x {scene.height:g} {scene.units} ({kind}); defaults:")
+        resolved = scene_defaults(scene).resolved()
+        for spec in param_specs(scene):
+            if spec.group == "weights":
+                continue
+            value = getattr(resolved, spec.name)
+            shown = f"{value:.4g}" if isinstance(value, float) else json.dumps(
+                list(value) if isinstance(value, tuple) else value)
+            derived = " (derived)" if spec.name in ("dt", "dp") and spec.default is None else ""
+            unit = f" {spec.unit}" if spec.unit else ""
+            print(f"  {spec.name:20s} {shown}{unit}{derived}")
+        return 0
     for sid, s in bundled_scenes().items():
         tour = f"{len(s.tour.waypoints)} waypoints" if s.tour else "no tour"
         print(f"{sid:16s} {s.width:g} x {s.height:g} {s.units}, {len(s.obstacles)} obstacles, {tour}: {s.description}")
@@ -216,9 +331,17 @@ def cmd_export(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="camtrack", description="Plan virtual-camera tours (Li & Yu, ICRA 1999).")
     sub = ap.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("plan", help="plan a scene's default tour, or a request document")
+    p = sub.add_parser("plan", help="plan a scene's default tour (or --waypoints), or a request document; "
+                                    "parameters not given come from the scene's defaults (camtrack scenes --defaults)")
     p.add_argument("scene", nargs="?", help="a scene file (any imported format) or a bundled scene id")
     p.add_argument("--request", help="a plan request document (JSON)")
+    p.add_argument("--waypoints", help='the tour: "x,y x,y ..." in scene units (default: the scene\'s tour)')
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="a planning parameter, e.g. l_min=2 (repeatable; grid=256,256, dt=none)")
+    p.add_argument("--weights", action="append", metavar="NAME=VALUE",
+                   help="cost weights, e.g. direction=100 (repeatable, or several space-separated)")
+    p.add_argument("--deadline", type=float, metavar="SECONDS",
+                   help=f"stop planning after this long (status timeout, exit 3; default {DEFAULT_DEADLINE_S:g})")
     p.add_argument("--out", help="write the plan here (default: stdout)")
     p.add_argument("--planner", choices=["bfp", "optimal"], help="override the planner")
     p.add_argument("--compact", action="store_true", help="write compact JSON")
@@ -230,7 +353,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--request", help="check against this request's params and waypoints (its scene must be SCENE); "
                                      "default: the plan's own")
     v.set_defaults(func=cmd_validate)
-    s = sub.add_parser("scenes", help="list the bundled scenes")
+    s = sub.add_parser("scenes", help="list the bundled scenes, or a scene's default parameters")
+    s.add_argument("--defaults", metavar="SCENE", help="print the parameters SCENE (a bundled id or a scene file) "
+                                                      "is planned with when none are given, with units")
     s.set_defaults(func=cmd_scenes)
     i = sub.add_parser("import", help="convert a layout map (ROS YAML, MovingAI .map, HouseExpo, GeoJSON, IMDF .zip "
                                       "or folder, USC JSON) to camtrack.scene/1; the import summary goes to stderr")
