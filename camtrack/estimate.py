@@ -194,10 +194,14 @@ def check_speed(params: Params, units: str = "units") -> None:
         return
     what = (f"around the guide at most l_max * dphi / dt = {caps.turn:.3g} {units}/s" if caps.turn <= caps.radial
             else f"toward or away from the guide at most dl / dt = {caps.radial:.3g} {units}/s")
-    fits = min(params.l_max * params.dphi, caps.dl) / need
+    exact = min(params.l_max * params.dphi, caps.dl) / need
+    q = 10 ** (math.floor(math.log10(exact)) - 2)
+    fits = math.floor(exact / q) * q  # 3 digits, rounded down so that it fits
     derived = params.dt is None
+    derived_dt = params.step / params.v_max
     fix = (f"give dt <= {fits:.3g} s, or raise v_max (now {params.v_max:g} {units}/s)" if derived
-           else f"lower dt to at most {fits:.3g} s, or leave dt unset to derive it from v_max")
+           else f"leave dt unset to derive it from v_max (dt = dp / v_max = {derived_dt:.3g} s, so that the grid "
+                f"never caps the camera below v_max), or lower dt to at most {fits:.3g} s")
     raise ParamsError("params.v_max" if derived else "params.dt",
                       f"the search moves phi and l by one grid step per time step (dt = {caps.dt:.4g} s"
                       f"{' = dp / v_max' if derived else ''}, dphi_deg = {params.dphi_deg:g}, dl = {caps.dl:.3g} "
