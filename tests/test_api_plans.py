@@ -19,7 +19,9 @@ from camtrack.validate import validate_plan
 FIG4 = {"scene_id": "paper-fig4"}
 INFEASIBLE = {"scene": {"name": "Narrow", "bounds": [0, 0, 40, 40],
                         "obstacles": [{"id": "w", "polygon": [[18, 0], [22, 0], [22, 26], [18, 26]]}]},
-              "waypoints": [[5, 5], [35, 5]], "params": {"grid": [40, 40]}}
+              "waypoints": [[5, 5], [35, 5]],
+              # the paper's view distances (a metric scene's own defaults, 1 to 5 m, would plan ok)
+              "params": {"grid": [40, 40], "l_min": 12, "l0": 20, "l_max": 60}}
 
 
 @pytest.fixture

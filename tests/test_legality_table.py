@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from _random_problems import SMALL, random_problem
 from camtrack.bundled import bundled_scenes
+from camtrack.defaults import scene_defaults
 from camtrack.guide import plan_guide
 from camtrack.params import Params, Weights
 from camtrack.planner import track
@@ -20,10 +21,8 @@ WEIGHTS = [Weights(distance=100), Weights(distance=0, direction=100), Weights(di
 
 
 def _tour_params(sid: str) -> Params:
-    """The parameters a bundled scene's tour is planned with (its overrides included)."""
-    scene = bundled_scenes()[sid]
-    p = Params.from_dict(dict(scene.tour.params))
-    return replace(p, guide_heading_deg=scene.tour.heading_deg)
+    """The parameters a bundled scene's tour is planned with (its defaults, overrides included)."""
+    return scene_defaults(bundled_scenes()[sid])
 
 
 def _bundled_trajectory(sid: str, params: Params) -> tuple:

@@ -235,7 +235,7 @@ def test_tracking_direction_within_a_wider_range_is_valid():
 
 WALK = make_scene(box("hall-pillar", 60.0, 70.0, 64.0, 74.0))
 REQUEST = {"scene": WALK.to_dict(), "waypoints": [[20.0, 50.0], [30.0, 50.0]],
-           "params": {"l_min": 4, "l0": 8, "l_max": 16}}
+           "params": BASE.to_dict()}  # every limit stated (the scene's metric defaults would differ)
 
 
 def _loose_plan(*, fast: bool = True) -> Plan:
