@@ -409,7 +409,7 @@ class SuggestionDocument(_Open):
     """A change to one parameter with which an infeasible tour plans ok."""
 
     param: StrictStr = doc_field("The parameter to change (a params field).")
-    value: Number = doc_field("The value to give it (in the parameter's unit).")
+    value: Number = doc_field("The value to give it.", unit="the parameter's unit, named by `unit`")
     unit: StrictStr | None = doc_field("The value's unit (scene units, scene units/s or deg).", None)
     message: StrictStr = doc_field("A sentence for people, with the unit.")
 
