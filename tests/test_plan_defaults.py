@@ -11,13 +11,12 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 import camtrack
 from camtrack import ParamsError, Scene
 from camtrack.cli import main
-from camtrack.defaults import effective_params, scene_defaults
+from camtrack.defaults import effective_params
 from camtrack.estimate import speed_caps
 from camtrack.guide import plan_guide
 from camtrack.params import Weights
