@@ -265,7 +265,7 @@ def cmd_scenes(args: argparse.Namespace) -> int:
             shown = f"{value:.4g}" if isinstance(value, float) else json.dumps(
                 list(value) if isinstance(value, tuple) else value)
             derived = " (derived)" if spec.name in ("dt", "dp") and spec.default is None else ""
-            unit = f" {spec.unit}" if spec.unit else ""
+            unit = f" {spec.unit}" if spec.unit and value is not None else ""
             print(f"  {spec.name:20s} {shown}{unit}{derived}")
         return 0
     for sid, s in bundled_scenes().items():
