@@ -179,30 +179,31 @@ def speed_caps(params: Params) -> SpeedCaps:
 
 
 def check_speed(params: Params, units: str = "units") -> None:
-    """Refuse a grid and time step that cap the camera's motion relative to the guide
-    below the guide's speed (the camera could not keep up with a guide walking past it).
+    """Refuse a given time step with which the grid caps the camera's motion relative to the
+    guide below the guide's speed, where ``v_max`` alone would allow that speed (the camera
+    could not keep up with a guide walking past it). A derived ``dt`` (``dp / v_max``,
+    section 4) is never refused: with it the grid moves the camera as fast as ``v_max``.
 
     Raises
     ------
     ParamsError
-        ``params.dt`` (or ``params.dphi_deg`` when ``dt`` is derived), with the caps, the
-        guide's speed and the largest ``dt`` that fits, in ``units``.
+        ``params.dt``, with the caps, the guide's speed, the derived ``dt`` and the largest
+        ``dt`` that passes, in ``units``.
     """
+    if params.dt is None:
+        return
     caps = speed_caps(params)
     need = params.guide_speed
-    if caps.cap >= need * (1 - 1e-9):
+    if caps.cap >= min(need, params.v_max) * (1 - 1e-9):
         return
     what = (f"around the guide at most l_max * dphi / dt = {caps.turn:.3g} {units}/s" if caps.turn <= caps.radial
             else f"toward or away from the guide at most dl / dt = {caps.radial:.3g} {units}/s")
-    exact = min(params.l_max * params.dphi, caps.dl) / need
+    exact = min(params.l_max * params.dphi, caps.dl) / min(need, params.v_max)
     q = 10 ** (math.floor(math.log10(exact)) - 2)
-    fits = math.floor(exact / q) * q  # 3 digits, rounded down so that it fits
-    derived = params.dt is None
-    derived_dt = params.step / params.v_max
-    fix = (f"give dt <= {fits:.3g} s, or raise v_max (now {params.v_max:g} {units}/s)" if derived
-           else f"leave dt unset to derive it from v_max (dt = dp / v_max = {derived_dt:.3g} s, so that the grid "
-                f"never caps the camera below v_max), or lower dt to at most {fits:.3g} s")
-    raise ParamsError("params.v_max" if derived else "params.dt",
-                      f"the search moves phi and l by one grid step per time step (dt = {caps.dt:.4g} s"
-                      f"{' = dp / v_max' if derived else ''}, dphi_deg = {params.dphi_deg:g}, dl = {caps.dl:.3g} "
-                      f"{units}), so the camera moves {what}, slower than the guide's {need:g} {units}/s: {fix}")
+    fits = math.floor(exact / q) * q  # 3 digits, rounded down so that it passes
+    raise ParamsError("params.dt",
+                      f"the search moves phi and l by one grid step per time step (dt = {caps.dt:.4g} s, dphi_deg = "
+                      f"{params.dphi_deg:g}, dl = {caps.dl:.3g} {units}), so the camera moves {what}, slower than "
+                      f"the guide's {need:g} {units}/s: leave dt unset to derive it from v_max (dt = dp / v_max = "
+                      f"{params.step / params.v_max:.3g} s, so that the grid never caps the camera below v_max), or "
+                      f"lower dt to at most {fits:.3g} s")

@@ -184,3 +184,12 @@ def test_api_refuses_a_huge_search_and_returns_the_suggestion(client):
     assert r.status_code == 201, r.text
     sug = r.json()["failure"]["suggestion"]
     assert sug["param"] == "camera_radius" and sug["message"].endswith(" m")
+
+
+def test_a_camera_slower_than_the_guide_is_answered_by_the_search_not_refused():
+    sc = Scene.from_dict(HALL)
+    plan = _req(HALL, params={"v_max": 0.5}).run()  # v_max's own limit, not the grid's: no ParamsError
+    assert plan.status == "infeasible" and plan.failure.reasons["speed"] > 0
+    sug = plan.failure.suggestion
+    assert sug["param"] == "v_max" and sug["unit"] == "m/s" and sug["message"].startswith("feasible with v_max >= ")
+    assert camtrack.plan_tour(sc, params=effective_params(sc, {"v_max": sug["value"]})).status == "ok"

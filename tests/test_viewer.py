@@ -132,10 +132,11 @@ def test_viewer_websocket(server: LiveServer) -> None:
     plan_id = r.json()["id"]
     wait_for(lambda: httpx.get(f"{server.base}/api/viewer").json()["state"]["plan_id"] == plan_id, 30,
              what="the viewer to show the API's plan")
-    asyncio.run(_session(server, plan_id))
+    dt = r.json()["params"]["dt"]  # the viewer snaps a scrub to the nearest sample
+    asyncio.run(_session(server, plan_id, round(40.0 / dt) * dt))
 
 
-async def _session(server: LiveServer, plan_id: str) -> None:
+async def _session(server: LiveServer, plan_id: str, t_mid: float) -> None:
     async with await connect(server.viewer_port) as ws:
         c = Client(ws)
         # 1. the scene and the plan (this client's own scene: drawn once it has connected)
@@ -160,7 +161,7 @@ async def _session(server: LiveServer, plan_id: str) -> None:
         # 2. scrub to the middle (a GUI slider), change a weight, press "Replan from here"
         time_uuid = gui_uuid(c, "Time (s)")
         await ws.send(msgpack.packb({"type": "GuiUpdateMessage", "uuid": time_uuid, "updates": {"value": 40.0}}))
-        wait_for(lambda: abs(httpx.get(f"{server.base}/api/viewer").json()["state"]["t"] - 40.0) < 1e-6, 20,
+        wait_for(lambda: abs(httpx.get(f"{server.base}/api/viewer").json()["state"]["t"] - t_mid) < 1e-6, 20,
                  what="the scrub to reach the viewer state")
         replan_uuid = gui_uuid(c, "Replan from here")
         await ws.send(msgpack.packb({"type": "GuiUpdateMessage", "uuid": replan_uuid, "updates": {"value": True}}))
@@ -169,10 +170,11 @@ async def _session(server: LiveServer, plan_id: str) -> None:
         assert state["plan_id"] != plan_id
         new = httpx.get(f"{server.base}/api/plans/{state['plan_id']}").json()
         assert new["replanned_from"]["plan_id"] == plan_id
-        assert abs(new["replanned_from"]["from_t"] - 40.0) < 1e-6
+        assert abs(new["replanned_from"]["from_t"] - t_mid) < 1e-6
         pts = np.asarray(new_path["props"]["points"]).reshape(-1, 3)
         assert len(pts) == 2 * (len(new["samples"]) - 1)  # segments: (N - 1) x 2 points
-        await c.wait(lambda m: any("Replanned from t = 40.0" in x for x in gui_markdown(c)), 30, "the plan's note")
+        await c.wait(lambda m: any(f"Replanned from t = {t_mid:.1f}" in x for x in gui_markdown(c)), 30,
+                     "the plan's note")
 
         # 3. play: the guide node moves over time
         play_uuid = gui_uuid(c, "Play")
