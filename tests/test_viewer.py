@@ -132,7 +132,7 @@ def test_viewer_websocket(server: LiveServer) -> None:
     plan_id = r.json()["id"]
     wait_for(lambda: httpx.get(f"{server.base}/api/viewer").json()["state"]["plan_id"] == plan_id, 30,
              what="the viewer to show the API's plan")
-    dt = r.json()["params"]["dt"]  # the viewer snaps a scrub to the nearest sample
+    dt = r.json()["params"]["dt"]  # a replan starts from the sample nearest the scrubbed time
     asyncio.run(_session(server, plan_id, round(40.0 / dt) * dt))
 
 
@@ -161,7 +161,7 @@ async def _session(server: LiveServer, plan_id: str, t_mid: float) -> None:
         # 2. scrub to the middle (a GUI slider), change a weight, press "Replan from here"
         time_uuid = gui_uuid(c, "Time (s)")
         await ws.send(msgpack.packb({"type": "GuiUpdateMessage", "uuid": time_uuid, "updates": {"value": 40.0}}))
-        wait_for(lambda: abs(httpx.get(f"{server.base}/api/viewer").json()["state"]["t"] - t_mid) < 1e-6, 20,
+        wait_for(lambda: abs(httpx.get(f"{server.base}/api/viewer").json()["state"]["t"] - 40.0) < 1e-6, 20,
                  what="the scrub to reach the viewer state")
         replan_uuid = gui_uuid(c, "Replan from here")
         await ws.send(msgpack.packb({"type": "GuiUpdateMessage", "uuid": replan_uuid, "updates": {"value": True}}))
