@@ -5,7 +5,8 @@ the number of time steps is at least ``L / (guide_speed * dt)``; every step hold
 (phi, l) slice of ``n_phi * n_l`` configurations; the planners keep about
 :data:`BYTES_PER_NODE` bytes per configuration (visited / parent / legality tables / DP
 back-pointers). :func:`check_size` refuses what passes the limits, naming the parameter to
-change and by how much.
+change and by how much. :func:`check_speed` refuses a grid that caps the camera below the
+guide's speed (:func:`speed_caps`).
 
 Examples
 --------
@@ -28,7 +29,8 @@ from camtrack.errors import ParamsError
 from camtrack.params import Params
 from camtrack.scene import Scene
 
-__all__ = ["BYTES_PER_NODE", "SearchSize", "SizeLimits", "check_size", "estimate"]
+__all__ = ["BYTES_PER_NODE", "SearchSize", "SizeLimits", "SpeedCaps", "check_size", "check_speed", "estimate",
+           "speed_caps"]
 
 #: Bytes the planners keep per configuration of the (t, phi, l) grid.
 BYTES_PER_NODE = 8
@@ -135,3 +137,73 @@ def check_size(size: SearchSize, params: Params, limits: SizeLimits = SizeLimits
 def _slice_nodes(params: Params, dphi_deg: float) -> int:
     n_phi, n_l = grid_shape(replace(params, dphi_deg=dphi_deg))
     return n_phi * n_l
+
+
+@dataclass(frozen=True)
+class SpeedCaps:
+    """How fast the search's grid lets the camera move relative to the guide.
+
+    The search moves phi and l by at most one grid step per time step, so the camera's
+    motion around the guide is capped at ``l * dphi / dt`` (largest at ``l_max``) and its
+    motion toward or away from the guide at ``dl / dt``, whatever ``v_max`` allows.
+
+    Attributes
+    ----------
+    dt : float
+        The time step (s).
+    dl : float
+        The view-distance grid step (scene units).
+    turn : float
+        ``l_max * dphi / dt``, the fastest motion around the guide (scene units/s).
+    radial : float
+        ``dl / dt``, the fastest motion toward or away from the guide (scene units/s).
+    """
+
+    dt: float
+    dl: float
+    turn: float
+    radial: float
+
+    @property
+    def cap(self) -> float:
+        """The smaller of :attr:`turn` and :attr:`radial`."""
+        return min(self.turn, self.radial)
+
+
+def speed_caps(params: Params) -> SpeedCaps:
+    """The :class:`SpeedCaps` of ``params``' grid and time step."""
+    _, n_l = grid_shape(params)
+    dt = params.time_step
+    dl = (params.l_max - params.l_min) / max(n_l - 1, 1)
+    return SpeedCaps(dt, dl, params.l_max * params.dphi / dt, dl / dt)
+
+
+def check_speed(params: Params, units: str = "units") -> None:
+    """Refuse a given time step with which the grid caps the camera's motion relative to the
+    guide below the guide's speed, where ``v_max`` alone would allow that speed (the camera
+    could not keep up with a guide walking past it). A derived ``dt`` (``dp / v_max``,
+    section 4) is never refused: with it the grid moves the camera as fast as ``v_max``.
+
+    Raises
+    ------
+    ParamsError
+        ``params.dt``, with the caps, the guide's speed, the derived ``dt`` and the largest
+        ``dt`` that passes, in ``units``.
+    """
+    if params.dt is None:
+        return
+    caps = speed_caps(params)
+    need = params.guide_speed
+    if caps.cap >= min(need, params.v_max) * (1 - 1e-9):
+        return
+    what = (f"around the guide at most l_max * dphi / dt = {caps.turn:.3g} {units}/s" if caps.turn <= caps.radial
+            else f"toward or away from the guide at most dl / dt = {caps.radial:.3g} {units}/s")
+    exact = min(params.l_max * params.dphi, caps.dl) / min(need, params.v_max)
+    q = 10 ** (math.floor(math.log10(exact)) - 2)
+    fits = math.floor(exact / q) * q  # 3 digits, rounded down so that it passes
+    raise ParamsError("params.dt",
+                      f"the search moves phi and l by one grid step per time step (dt = {caps.dt:.4g} s, dphi_deg = "
+                      f"{params.dphi_deg:g}, dl = {caps.dl:.3g} {units}), so the camera moves {what}, slower than "
+                      f"the guide's {need:g} {units}/s: leave dt unset to derive it from v_max (dt = dp / v_max = "
+                      f"{params.step / params.v_max:.3g} s, so that the grid never caps the camera below v_max), or "
+                      f"lower dt to at most {fits:.3g} s")

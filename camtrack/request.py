@@ -5,16 +5,21 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from dataclasses import replace as dc_replace
 from typing import Any
 
 import numpy as np
 
+from camtrack.defaults import effective_params
 from camtrack.errors import RequestError, prefixed
+from camtrack.estimate import SizeLimits
 from camtrack.params import Params, ParamsError, Weights
 from camtrack.plan import Plan
 from camtrack.planner import DEFAULT_PLANNER, PLANNERS, plan_tour
 from camtrack.scene import Scene, SceneError
 from camtrack.scene.waypoints import check_waypoints, parse_waypoints
+from camtrack.suggest import suggest_fix
+from camtrack.termination import Termination
 
 __all__ = ["PlanRequest", "RequestError"]
 
@@ -31,6 +36,8 @@ class PlanRequest:
         None plans the scene's default tour.
     weights : Weights
     params : Params
+        The request's ``params`` over the scene's defaults
+        (:func:`camtrack.defaults.effective_params`).
     planner : {"beam", "bfp", "optimal"}
     start : (phi, l) or None
         Radians and units.
@@ -76,11 +83,7 @@ class PlanRequest:
                 raise RequestError(prefixed("scene", e.where), e.message) from None
         try:
             weights = Weights.from_dict(doc.get("weights"))
-            raw_params = doc.get("params")
-            if raw_params is not None and not isinstance(raw_params, dict):
-                raise ParamsError("params", f"must be an object, got {type(raw_params).__name__}")
-            base = dict(scene.tour.params) if scene.tour is not None else {}
-            params = Params.from_dict({**base, **(raw_params or {})})
+            params = effective_params(scene, doc.get("params"))
         except ParamsError as e:
             raise RequestError(e.where, e.message) from None
         planner = doc.get("planner", DEFAULT_PLANNER)
@@ -114,7 +117,20 @@ class PlanRequest:
             start = (math.radians(phi_deg), float(lval))
         return cls(scene, sid, wps, weights, params, planner, start)
 
-    def run(self, *, deadline: float | None = None, progress: Callable[[float], None] | None = None) -> Plan:
-        """Plan this request (see :func:`camtrack.plan_tour`)."""
-        return plan_tour(self.scene, waypoints=self.waypoints, weights=self.weights, params=self.params,
-                         planner=self.planner, start=self.start, deadline=deadline, progress=progress)
+    def run(self, *, deadline: float | Termination | None = None, progress: Callable[[float], None] | None = None,
+            limits: SizeLimits | None = None, suggest: bool = True) -> Plan:
+        """Plan this request (see :func:`camtrack.plan_tour`; ``limits`` caps the search).
+
+        An infeasible plan's failure carries a verified suggestion when ``suggest`` and one
+        is found within its budget (:func:`camtrack.suggest.suggest_fix`, which also keeps
+        to ``deadline``).
+        """
+        plan = plan_tour(self.scene, waypoints=self.waypoints, weights=self.weights, params=self.params,
+                         planner=self.planner, start=self.start, deadline=deadline, progress=progress, limits=limits)
+        if not suggest or plan.status != "infeasible" or plan.failure is None:
+            return plan
+        fix = suggest_fix(self.scene, waypoints=self.waypoints, weights=self.weights, params=self.params,
+                          planner=self.planner, start=self.start, termination=Termination.of(deadline))
+        if fix is None:
+            return plan
+        return dc_replace(plan, failure=dc_replace(plan.failure, suggestion=fix))
