@@ -18,7 +18,7 @@ from camtrack.plan import Plan
 from camtrack.planner import DEFAULT_PLANNER, PLANNERS, plan_tour
 from camtrack.scene import Scene, SceneError
 from camtrack.scene.waypoints import check_waypoints, parse_waypoints
-from camtrack.suggest import suggest_fix
+from camtrack.suggest import BUDGET_S, suggest_fix, tried
 from camtrack.termination import Termination
 
 __all__ = ["PlanRequest", "RequestError"]
@@ -129,8 +129,14 @@ class PlanRequest:
                          planner=self.planner, start=self.start, deadline=deadline, progress=progress, limits=limits)
         if not suggest or plan.status != "infeasible" or plan.failure is None:
             return plan
+        report: dict = {}
         fix = suggest_fix(self.scene, waypoints=self.waypoints, weights=self.weights, params=self.params,
-                          planner=self.planner, start=self.start, termination=Termination.of(deadline))
+                          planner=self.planner, start=self.start, termination=Termination.of(deadline), report=report)
         if fix is None:
-            return plan
+            if report.get("exhausted"):  # every candidate planned and failed
+                note = f"{plan.failure.message}; {tried(self.params, self.scene.units)}"
+            else:
+                note = (f"{plan.failure.message}; no change of one parameter that makes it plan was found within "
+                        f"the suggestion's {BUDGET_S:g} s")
+            return dc_replace(plan, failure=dc_replace(plan.failure, message=note))
         return dc_replace(plan, failure=dc_replace(plan.failure, suggestion=fix))

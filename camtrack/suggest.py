@@ -31,7 +31,7 @@ from camtrack.planner import plan_tour
 from camtrack.scene import Scene
 from camtrack.termination import Termination
 
-__all__ = ["BUDGET_S", "LEVELS", "SUGGESTED", "Fix", "suggest_fix"]
+__all__ = ["BUDGET_S", "LEVELS", "SUGGESTED", "Fix", "suggest_fix", "tried"]
 
 #: The parameters a suggestion may change, in the order they are tried at each step.
 SUGGESTED = ("l_min", "camera_radius", "phi_range_deg", "v_max", "must_see_width", "fov_half_angle_deg")
@@ -69,8 +69,9 @@ class Fix:
 
 
 def _extreme(params: Params, name: str) -> float:
-    """How far ``name`` may be relaxed: the far end of its range (``v_max``: four times)."""
-    return {"l_min": 0.0, "camera_radius": 0.0, "phi_range_deg": 360.0, "v_max": 4.0 * params.v_max,
+    """How far ``name`` may be relaxed: the far end of its range (``v_max``: four times;
+    ``l_min``: the camera's disc touching the guide's, nearer is inside the guide)."""
+    return {"l_min": params.guide_radius + params.camera_radius, "camera_radius": 0.0, "phi_range_deg": 360.0, "v_max": 4.0 * params.v_max,
             "must_see_width": 0.05 * params.must_see_width, "fov_half_angle_deg": 89.0}[name]
 
 
@@ -136,7 +137,8 @@ def _refine(trial: _Trial, name: str, bad: float, good: float, far: float) -> fl
 
 def suggest_fix(scene: Scene, *, waypoints: np.ndarray | None = None, weights: Weights | None = None,
                 params: Params, planner: str = "bfp", start: tuple[float, float] | None = None,
-                budget_s: float = BUDGET_S, termination: Termination | None = None) -> dict[str, Any] | None:
+                budget_s: float = BUDGET_S, termination: Termination | None = None,
+                report: dict[str, Any] | None = None) -> dict[str, Any] | None:
     """The nearest change to one parameter with which the tour plans ok.
 
     Parameters
@@ -154,6 +156,9 @@ def suggest_fix(scene: Scene, *, waypoints: np.ndarray | None = None, weights: W
         The time budget of the whole search (s).
     termination : Termination, optional
         The caller's deadline or cancellation, which also ends the search.
+    report : dict, optional
+        Set to ``{"exhausted": True}`` when every candidate was planned and none fixed the
+        tour (``False`` when the budget or the caller stopped the search first).
 
     Returns
     -------
@@ -177,6 +182,8 @@ def suggest_fix(scene: Scene, *, waypoints: np.ndarray | None = None, weights: W
             value = start + level * (far - start)
             verdict = trial.ok(name, value)
             if verdict is None:
+                if report is not None:
+                    report["exhausted"] = False
                 return None
             if not verdict:
                 last_bad[name] = value
@@ -185,4 +192,16 @@ def suggest_fix(scene: Scene, *, waypoints: np.ndarray | None = None, weights: W
                 continue
             best = _refine(trial, name, last_bad[name], value, far)
             return Fix(name, best, _unit(name, scene.units or "units"), "<=" if far < start else ">=").to_dict()
+    if report is not None:
+        report["exhausted"] = True
     return None
+
+
+def tried(params: Params, units: str | None) -> str:
+    """What :func:`suggest_fix` tries, for the message of a tour no single change fixes."""
+    parts = []
+    for name in SUGGESTED:
+        start, far = float(getattr(params, name)), _extreme(params, name)
+        if not math.isclose(start, far):
+            parts.append(f"{name} {'down' if far < start else 'up'} to {far:g} {_unit(name, units or 'units')}")
+    return "no change of one parameter alone makes this tour plan (tried " + ", ".join(parts) + ")"

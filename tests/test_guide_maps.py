@@ -18,6 +18,7 @@ import shapely
 from test_guide_exact import PASSAGE, TAU, free_parts, part_of
 
 import camtrack
+from camtrack.defaults import scene_defaults
 from camtrack.guide import GuideError, plan_guide
 from camtrack.params import Params
 from camtrack.scene.model import Scene
@@ -201,7 +202,7 @@ def test_bundled_guide_plans_in_10_ms(sid: str) -> None:
     """Median CPU time of the guide for the scene's tour, warm (compiled, indexed): the best
     median of three rounds of nine, as other processes share the machine's cores."""
     scene = BUNDLED[sid]
-    params = Params.from_dict(dict(scene.tour.params))
+    params = scene_defaults(scene)
     plan_guide(scene, scene.tour.waypoints, params)  # every bundled tour plans (a GuideError fails)
     medians = []
     for _ in range(3):

@@ -37,7 +37,12 @@ def test_real_map_plans_with_no_parameters(name):
         assert report.ok, report.summary()
         return
     sug = plan.failure.suggestion
-    assert sug is not None, plan.failure.message
+    if sug is None:  # no single change fixes it: the message says what was tried, and it is true
+        assert "no change of one parameter" in plan.failure.message
+        assert plan_tour(scene, waypoints=wps, params=effective_params(scene, {"l_min": scene_defaults(scene).guide_radius
+                                                                               + scene_defaults(scene).camera_radius})
+                         ).status == "infeasible"
+        return
     assert sug["unit"] and sug["message"].endswith(sug["unit"]) and sug["param"] in sug["message"]
     fixed = plan_tour(scene, waypoints=wps, params=effective_params(scene, {sug["param"]: sug["value"]}))
     assert fixed.status == "ok", sug

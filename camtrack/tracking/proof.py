@@ -57,6 +57,17 @@ MAX_ROUNDS = 256
 _CODE = {"bounds": BOUNDS, "distance": BOUNDS, "direction": BOUNDS, "collision": COLLISION,
          "occlusion": OCCLUSION, "speed": SPEED}
 
+#: Halvings of the cone's bisection when proving a move: what is not proved clear by then
+#: is forbidden (sound: the validator, bisecting deeper, proves everything this proves).
+PROOF_CONE_DEPTH = 8
+#: Unproved sub-intervals of one (move, obstacle) pair at one depth past which the proof
+#: forbids the move.
+PROOF_CONE_PIECES = 16
+#: Moves proved between two looks at the deadline.
+PROOF_CHUNK = 128
+#: The verdict of a move whose proof the deadline stopped (not a reason code).
+NOT_PROVED = -1
+
 
 @dataclass
 class ProofStats:
@@ -123,7 +134,8 @@ def move_codes(problem: TrackingProblem, k: np.ndarray, phi0: np.ndarray, l0: np
     mo = Motion.from_arrays(tr.t[kk], target, camera).subset(np.arange(0, 2 * m, 2))
     out: list = []
     capsule_violations(problem.scene, mo, "camera", p.camera_radius, out)
-    cone_interval_violations(problem.scene, mo, p.must_see_width, out)
+    cone_interval_violations(problem.scene, mo, p.must_see_width, out, depth=PROOF_CONE_DEPTH,
+                             max_pieces=PROOF_CONE_PIECES)
     range_interval_violations(mo, p, out)
     speed_interval_violations(mo, p, out)
     codes = np.zeros(m, dtype=np.int64)
@@ -143,11 +155,16 @@ class StepProver:
     start : (phi, l) or None
         The search's given start (its first step leaves from it, cell ``n_phi * n_l`` of a
         key), or None.
+    stop : Termination, optional
+        Checked between chunks of :data:`PROOF_CHUNK` moves: once it says stop, the moves
+        not proved yet get the verdict :data:`NOT_PROVED` (and are not remembered).
     """
 
-    def __init__(self, problem: TrackingProblem, start: tuple[float, float] | None) -> None:
+    def __init__(self, problem: TrackingProblem, start: tuple[float, float] | None,
+                 stop: Termination | None = None) -> None:
         self.problem = problem
         self.start = start
+        self.stop = Termination.of(stop)
         self.known: dict[int, int] = {}
 
     def cells(self, phi: np.ndarray, l: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -190,9 +207,14 @@ class StepProver:
             if self.start is not None:
                 phi0 = np.where(at_start[idx], float(self.start[0]), phi0)
                 l0 = np.where(at_start[idx], float(self.start[1]), l0)
-            got = move_codes(self.problem, k[idx], phi0, l0, space.phi[i1[idx]], space.l[j1[idx]])
-            self.known.update(zip(keys[idx].tolist(), got.tolist()))
-        return keys, np.fromiter((self.known[q] for q in keys.tolist()), dtype=np.int64, count=len(keys))
+            for a in range(0, len(idx), PROOF_CHUNK):
+                if self.stop.done():
+                    break
+                c = slice(a, a + PROOF_CHUNK)
+                got = move_codes(self.problem, k[idx][c], phi0[c], l0[c], space.phi[i1[idx][c]], space.l[j1[idx][c]])
+                self.known.update(zip(keys[idx][c].tolist(), got.tolist()))
+        return keys, np.fromiter((self.known.get(q, NOT_PROVED) for q in keys.tolist()), dtype=np.int64,
+                                 count=len(keys))
 
     def path(self, phi: np.ndarray, l: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(keys, verdicts) of every step of a grid path."""
@@ -249,7 +271,7 @@ def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None],
     ProofStats
     """
     stop = Termination.of(deadline)
-    prover = StepProver(problem, start)
+    prover = StepProver(problem, start, stop)
     banned: dict[int, int] = {}
     stats = ProofStats()
     expanded = generated = 0
@@ -263,6 +285,8 @@ def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None],
         bad = np.nonzero(codes)[0]
         res = replace(res, expanded=expanded, generated=generated)
         stats.proved = len(prover.known)
+        if (codes == NOT_PROVED).any():  # stopped while proving: the proved prefix
+            return _stopped(problem, res, int(bad[0]), stop.reason() or "timeout"), stats
         if len(bad) == 0:
             return res, stats
         if res.status not in ("ok", "infeasible"):  # stopped: what it has, up to the first unproved step
@@ -285,6 +309,13 @@ def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None],
 def _cut(res: SearchResult, k: int) -> SearchResult:
     """``res`` with its path ending at sample ``k`` (step ``k`` could not be proved)."""
     return replace(res, phi=res.phi[: k + 1].copy(), l=res.l[: k + 1].copy())
+
+
+def _stopped(problem: TrackingProblem, res: SearchResult, k: int, why: str) -> SearchResult:
+    """The proved prefix (up to sample ``k``) of a path whose proof the deadline or a
+    cancellation stopped."""
+    fail = search_failure(problem.space, why, k + 1, {name: 0 for name in REASONS}, reached=k)
+    return replace(_cut(res, k), status=why, failure=fail)
 
 
 def _gave_up(problem: TrackingProblem, res: SearchResult, k: int, code: int, why: str, rounds: int) -> SearchResult:

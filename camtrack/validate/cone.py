@@ -132,10 +132,12 @@ def _end_hits(mo: Motion, index: Pieces, width: float) -> list[tuple[int, float,
 
 
 def cone_interval_violations(scene: Scene, mo: Motion, width: float, out: list[Violation], *,
-                             depth: int = CONE_DEPTH) -> None:
+                             depth: int = CONE_DEPTH, max_pieces: int = CONE_PIECES) -> None:
     """The visibility cone clear of every view-blocking obstacle at every instant of every
     interval, by the method of the module docstring; one violation per (interval, obstacle).
-    Intervals whose cones all stay in a box clear of every obstacle are proved first, at once."""
+    Intervals whose cones all stay in a box clear of every obstacle are proved first, at once.
+    ``depth`` and ``max_pieces`` bound the bisection (the planners' proofs ask for less than
+    the validator: what they cannot prove they forbid)."""
     view = scene.view_obstacles
     if not view or mo.m == 0:
         return
@@ -143,12 +145,12 @@ def cone_interval_violations(scene: Scene, mo: Motion, width: float, out: list[V
     near = _near(mo, index, width)
     found: list[Violation] = []
     if len(near):
-        _near_violations(scene, mo.subset(near), index, width, found, depth)
+        _near_violations(scene, mo.subset(near), index, width, found, depth, max_pieces)
     out += [replace(v, interval=int(near[v.interval])) for v in found]
 
 
 def _near_violations(scene: Scene, mo: Motion, index: Pieces, width: float, out: list[Violation],
-                     depth: int) -> None:
+                     depth: int, max_pieces: int) -> None:
     """:func:`cone_interval_violations` of the intervals ``mo`` (each on its own)."""
     view = scene.view_obstacles
     nv = len(view)
@@ -168,7 +170,7 @@ def _near_violations(scene: Scene, mo: Motion, index: Pieces, width: float, out:
         if len(key) == 0:
             break
         uniq, counts = np.unique(key, return_counts=True)
-        for kj in uniq[counts > CONE_PIECES].tolist():  # too many pieces: give up on the pair
+        for kj in uniq[counts > max_pieces].tolist():  # too many pieces: give up on the pair
             i = int(np.argmax(key == kj))
             found[kj] = ((a[i] + b[i]) / 2, "pieces")
         key, a, b = _drop_found(found, key, a, b)
@@ -192,7 +194,7 @@ def _near_violations(scene: Scene, mo: Motion, index: Pieces, width: float, out:
         what = {"hit": f"view-blocking obstacle {oid!r} cuts the visibility cone",
                 "depth": f"not proved clear of view-blocking obstacle {oid!r}: the cone's enclosure still comes "
                          f"within eps + {CONE_TOL:g} of it after {depth} halvings",
-                "pieces": f"not proved clear of view-blocking obstacle {oid!r}: more than {CONE_PIECES} "
+                "pieces": f"not proved clear of view-blocking obstacle {oid!r}: more than {max_pieces} "
                           f"sub-intervals stay unproved at one depth"}[how]
         out.append(Violation("occlusion", what, None, float(mo.time(kk, tau)), kk, float(tau), oid, how != "hit"))
 
