@@ -63,6 +63,7 @@ bench: install
 	$(BIN)/python benchmarks/bench_storm.py
 	$(BIN)/python benchmarks/bench_burst.py
 	$(BIN)/python benchmarks/bench_maps.py
+	$(BIN)/python benchmarks/bench_validate.py
 	$(BIN)/python benchmarks/load_test.py
 
 # build the image (on a local Debian base when no registry answers), run it, check health, a plan,

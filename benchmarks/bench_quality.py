@@ -10,8 +10,8 @@ acceleration (target <= 0.25 v_max per second), share of samples with the guide 
 outer fifth of the cone (target <= 10 % centred), largest angular rate. The figures are
 :mod:`camtrack.quality`'s, as in the plan's stats.
 
-A scene is planned with its tour's params (as ``plan_tour`` does); where the guide cannot
-do the tour with those, with :func:`camtrack.defaults.scene_defaults` (said in the table).
+A scene is planned with its defaults, as ``plan_tour`` does with no params given
+(:func:`camtrack.defaults.scene_defaults`: its tour's stated params over its scale's set).
 
 Writes ``benchmarks/results/quality.json``, prints a markdown table on stdout, and draws
 the factory tour before and after (``docs/factory-paper.png``, ``docs/factory-default.png``).
@@ -33,7 +33,6 @@ import numpy as np
 
 from camtrack.bundled import bundled_scene, bundled_scenes
 from camtrack.defaults import scene_defaults
-from camtrack.errors import SceneError
 from camtrack.params import Params, Weights
 from camtrack.planner import plan_tour
 from camtrack.scene import Scene
@@ -53,15 +52,8 @@ def log(msg: str) -> None:
 
 
 def base_params(scene: Scene) -> tuple[Params, str]:
-    """The scene's params and where they come from: its tour's (as ``plan_tour``), or the
-    scene defaults where the guide cannot do the tour with those."""
-    params = Params.from_dict(dict(scene.tour.params)) if scene.tour is not None else Params()
-    try:
-        plan = plan_tour(scene, params=params)
-        if plan.ok:
-            return params, "tour"
-    except SceneError:
-        pass
+    """The scene's params, as ``plan_tour`` takes them with none given: its tour's stated
+    params over the defaults of its units and scale (:func:`camtrack.defaults.scene_defaults`)."""
     return scene_defaults(scene), "scene defaults"
 
 

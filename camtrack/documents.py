@@ -139,7 +139,8 @@ PARAM_FIELDS: dict[str, tuple[str | None, str, dict[str, Any]]] = {
     "dphi_deg": ("deg", "Rotational increment of the search grid in phi.", {"gt": 0, "le": 90}),
     "dp": ("scene units", "Maximal transition increment of the search grid (a grid step in l is at most dp); "
                           "null derives it, dp = l_max * dphi (dphi in radians).", {"gt": 0}),
-    "grid": ("cells", "Workspace grid [columns, rows] of the guide's A* path search.", {}),
+    "grid": ("cells", "Workspace grid [columns, rows] of the guide's old A* path search; still accepted and "
+                      "checked, unused since the guide plans on the exact polygons.", {}),
     "waypoint_tolerance": ("scene units", "The guide must pass within this distance of every waypoint, in order.",
                            {"gt": 0}),
     "max_turn_rate_deg": ("deg/s", "Largest rate of change of the guide's heading when the heading follows its "
@@ -181,7 +182,10 @@ WEIGHT_FIELDS: dict[str, str] = {
     "movement": "Weight of f4: the camera's world-frame movement per step.",
 }
 #: PlanStats fields added after the first plan documents: optional, absent reads as the default.
-OPTIONAL_STATS = frozenset({"beam_widenings"})
+#: Stats newer than the first plan documents: optional in a document, 0 when absent.
+OPTIONAL_STATS = frozenset({"beam_widenings", "proof_rounds", "forbidden_moves", "accel_max", "accel_p95",
+                            "accel_over_limit", "omega_max_deg", "reversals_per_100", "outer_share",
+                            "smoothed_samples", "framing_limited_steps"})
 #: Per :class:`~camtrack.plan.PlanStats` field: (unit or None, description).
 STATS_FIELDS: dict[str, tuple[str | None, str]] = {
     "planning_ms": ("ms", "Wall-clock time of the whole planning run (a replan: of the whole replan)."),
@@ -225,8 +229,6 @@ STATS_FIELDS: dict[str, tuple[str | None, str]] = {
 OPTIONAL_PARAMS = ("smooth_motion", "a_max", "framing", "frame_offset_deg", "dead_zone_deg", "omega_max_deg",
                    "alpha_max_deg")
 #: The stats added after the first plan documents: optional when reading (0 when absent).
-OPTIONAL_STATS = ("accel_max", "accel_p95", "accel_over_limit", "omega_max_deg", "reversals_per_100", "outer_share",
-                  "smoothed_samples", "framing_limited_steps")
 _CHOICES = {"queue": ("two_level", "single"), "legality": ("auto", "on_the_fly", "table"),
             "framing": ("centred", "lazy")}
 
@@ -432,8 +434,6 @@ class SceneRef(_Open):
 
 #: :class:`~camtrack.plan.PlanStats` fields added after plans were first written: optional,
 #: their default when absent (older documents lack them).
-OPTIONAL_STATS = frozenset({"proof_rounds", "forbidden_moves"})
-
 
 def _stats_model() -> type[BaseModel]:
     """The plan's ``stats``: every :class:`~camtrack.plan.PlanStats` field, required but

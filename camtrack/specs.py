@@ -100,6 +100,8 @@ def param_specs(scene: Scene) -> list[ParamSpec]:
     defaults = scene_defaults(scene)
     out = []
     for f in fields(Params):
+        if f.name == "grid":  # read and checked for old requests, but the exact guide uses no grid
+            continue
         name, value = f.name, getattr(defaults, f.name)
         unit, text, _ = PARAM_FIELDS[name]
         group = next((g for g, names in _GROUPS.items() if name in names), "search")

@@ -214,7 +214,8 @@ def westport_scene() -> dict:
     doc["tour"] = {
         "waypoints": [[24.0, 34.0], [50.0, 38.5], [51.0, 45.0], [28.0, 46.0], [30.0, 40.0]],
         "params": {"l_min": 2.0, "l0": 4.0, "l_max": 8.0, "v_max": 2.0, "camera_radius": 0.25,
-                   "guide_radius": 0.3, "must_see_width": 0.6, "waypoint_tolerance": 0.5},
+                   "guide_radius": 0.3, "must_see_width": 0.6, "waypoint_tolerance": 0.5,
+                   "max_turn_rate_deg": 30.0},
     }
     return doc
 
@@ -236,9 +237,9 @@ REAL_MAPS = {
         "ros_maps/aws_small_warehouse/map.yaml", "Small warehouse (imported)",
         "A real warehouse: the ROS occupancy map of AWS RoboMaker's small warehouse world (shelving rows, "
         "loading bays along the south wall, pallets and offices), imported at 0.02 m/px. The tour visits "
-        "two loading bays, crosses the open floor and walks up a shelving aisle.",
+        "two loading bays and crosses the open floor to the shelving rows.",
         "aws-robotics/aws-robomaker-small-warehouse-world @ 3c23a698bf0b, maps/002 (MIT-0)",
-        [[-6.5, -6.0], [-3.5, -8.5], [1.0, -8.5], [4.0, -4.0], [8.0, 0.5], [0.5, 2.5], [-2.0, -2.0]]),
+        [[-6.5, -6.0], [-3.5, -8.5], [1.0, -8.5], [4.0, -4.0], [8.0, 0.5]]),
     "aws-bookstore": (
         "ros_maps/aws_bookstore/map.yaml", "Bookstore (imported)",
         "A real public building: the ROS occupancy map of AWS RoboMaker's bookstore world (bookshelves, "

@@ -147,8 +147,18 @@ function planRefused(r) {
   clearPlan(`Cannot plan (${r.status}): ${lines[0] || errorText(r.body)}`, "bad");
 }
 
+/** The failure's suggestion as a button that applies it (a verified fix: planned ok). */
+function offerFix(sug) {
+  const b = $("apply-fix");
+  b.hidden = !sug;
+  if (!sug) return;
+  b.textContent = `Apply ${sug.param} = ${sug.value}${sug.unit ? " " + sug.unit : ""}`;
+  b.onclick = () => { params.apply({ [sug.param]: sug.value }); b.hidden = true; inputsChanged(); };
+}
+
 /** Nothing is drawn, exported or shown: the reason says why. */
 function clearPlan(reason, kind = "warn", { offline = false } = {}) {
+  offerFix(null);
   S.plan = null; S.planId = null; S.planKey = null; S.offline = offline;
   map.setPlan(null);
   setExports(null);
@@ -164,6 +174,7 @@ function showPlan(plan, { roundTripMs = null, changeAt = null, key = null } = {}
   playback.span(n ? plan.samples[0].t : 0, n ? plan.samples[n - 1].t : 0, plan.params?.dt);
   const { text, kind } = planSummary(plan, roundTripMs);
   status(S.follow ? `Watching (read only) · ${text}` : text, kind);
+  offerFix(S.follow ? null : plan.failure?.suggestion);
   setExports(plan.id);
   playback.render();
   const at = performance.now();

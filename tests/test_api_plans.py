@@ -154,7 +154,7 @@ def test_replan_keeps_the_prefix_and_validates(client, fig4):
 
 
 def test_replan_with_new_waypoints(client, fig4):
-    wps = [[100.0, 100.0], [30.0, 80.0]]
+    wps = [[90.0, 100.0], [60.0, 110.0]]  # (towards [30, 80] an obstacle hides the guide at every instant)
     r = client.post(f"/api/plans/{fig4['id']}/replan", json={"from_t": 60.0, "waypoints": wps})
     assert r.status_code == 201, r.text
     new = r.json()
@@ -163,7 +163,7 @@ def test_replan_with_new_waypoints(client, fig4):
     report = validate_plan(bundled_scene("paper-fig4"), Plan.from_dict(new))
     assert report.ok, report.summary()
     last = new["samples"][-1]["target"]
-    assert abs(last["x"] - 30) <= 1.0 + 1e-6 and abs(last["y"] - 80) <= 1.0 + 1e-6
+    assert abs(last["x"] - 60) <= 1.0 + 1e-6 and abs(last["y"] - 110) <= 1.0 + 1e-6
 
 
 def test_replan_of_an_inline_scene_plan(client):

@@ -14,6 +14,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import camtrack
+from camtrack.defaults import effective_params
 from camtrack import Params, Weights
 from camtrack.documents import PlanDocument
 from camtrack.geometry import wrap_angle
@@ -34,8 +35,7 @@ PAPER_CONFIG = {"smooth_motion": False, "framing": "lazy"}
 
 
 def _params(scene, **over) -> Params:
-    base = dict(scene.tour.params) if scene.tour is not None else {}
-    return Params.from_dict({**base, **over})
+    return effective_params(scene, over)  # the scene's defaults, as plan_tour takes them, with ``over``
 
 
 def _plans(sid: str, case: str):

@@ -219,8 +219,8 @@ def test_a_huge_view_distance_range_costs_no_more_than_the_map():
         return next(int(x.split()[1]) for x in open("/proc/self/status") if x.startswith("VmRSS")) / 1024
 
     before = rss_mb()
-    params = Params.from_dict({"dphi_deg": 0.12, "l_min": 0.0, "l0": 197214.0, "l_max": 394428.0,
-                               "guide_speed": 283949.0, "v_max": 425126.0})
+    params = Params.from_dict({"dt": 0.5, "dphi_deg": 0.12, "phi_range_deg": 20, "l_min": 0.0, "l0": 197214.0, "l_max": 394428.0,
+                               "guide_speed": 1000.0, "v_max": 1000.0})
     plan = camtrack.plan_tour(scene, params=params, planner="optimal", deadline=time.monotonic() + 60)
     assert plan.status in ("ok", "infeasible")
     assert rss_mb() - before < 1000

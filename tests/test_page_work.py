@@ -491,3 +491,26 @@ def test_tours_by_url_save_and_share(browser, server: LiveServer) -> None:
     assert not console.errors and not console2.errors, console.errors + console2.errors
     page.close()
     page2.close()
+
+
+def test_an_infeasible_tour_offers_its_suggestion_and_applying_it_plans_ok(browser, server: LiveServer) -> None:
+    """A camera radius of 3 m makes the museum tour infeasible; the failure's verified
+    suggestion is a button, and clicking it applies the change and plans ok."""
+    page, console = open_page(browser, server)
+    choose_scene(page, "museum")
+    assert page.is_hidden("#apply-fix")
+    before = plan_id(page)
+    page.fill("#n-camera_radius", "3")
+    page.press("#n-camera_radius", "Enter")
+    settled(page, f"window.__camtrack.plan && window.__camtrack.planId !== {json.dumps(before)}"
+                  " && window.__camtrack.plan.status === 'infeasible'")
+    sug = page.evaluate("window.__camtrack.plan.failure.suggestion")
+    assert sug and sug["param"] in page.text_content("#apply-fix") and sug["unit"] in page.text_content("#apply-fix")
+    before = plan_id(page)
+    page.click("#apply-fix")
+    settled(page, f"window.__camtrack.plan && window.__camtrack.planId !== {json.dumps(before)}")
+    plan = page.evaluate("window.__camtrack.plan")
+    assert plan["status"] == "ok" and plan["params"][sug["param"]] == sug["value"]
+    assert plan["params"]["camera_radius"] == 3 and page.is_hidden("#apply-fix")
+    assert not console.errors, console.errors
+    page.close()

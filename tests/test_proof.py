@@ -16,7 +16,6 @@ from _random_problems import SMALL, random_problem
 from camtrack import Scene, Weights
 from camtrack.bundled import bundled_scenes
 from camtrack.documents import PlanDocument
-from camtrack.errors import SceneError
 from camtrack.kernels.steps import Forbidden
 from camtrack.plan import Plan
 from camtrack.planner import PLANNERS, plan_tour, track
@@ -130,15 +129,11 @@ def test_view_angles_keep_the_guide_in_the_cone_between_samples():
 @pytest.mark.parametrize("sid", sorted(SCENES))
 def test_every_bundled_ok_plan_is_valid_between_samples(sid, case, planner):
     scene = SCENES[sid]
-    try:
-        plan = plan_tour(scene, weights=Weights(**PAPER_CASES[case]), planner=planner)
-    except SceneError as e:  # a real map whose guide cannot pass under the default radii: a named error
-        assert e.where.startswith("waypoints") and "guide_radius" in e.message
-        return
+    plan = plan_tour(scene, weights=Weights(**PAPER_CASES[case]), planner=planner)
+    assert plan.status == "ok", plan.failure  # every bundled tour plans with every planner
     report = validate_plan(scene, plan, plan.params)
     assert report.ok and report.continuous and report.checked_intervals == max(plan.n - 1, 0), report.summary()
-    if plan.status == "ok":
-        assert plan.stats.proof_rounds >= 1
+    assert plan.stats.proof_rounds >= 1
 
 
 def test_plan_documents_without_the_proof_stats_still_read():

@@ -203,7 +203,11 @@ LIBRARY_UNITLESS = {"FailureDocument.time_index", "FailureReasons.bounds", "Fail
                     "PlanStatsDocument.legality_evaluated", "PlanStatsDocument.smoothed_segments",
                     "PlanWeights.time", "PlanWeights.direction", "PlanWeights.distance", "PlanWeights.movement",
                     "WeightsIn.time", "WeightsIn.direction", "WeightsIn.distance", "WeightsIn.movement",
-                    "GeoJSONFeature.id"}
+                    "GeoJSONFeature.id", "PlanStatsDocument.beam_widenings", "PlanStatsDocument.proof_rounds",
+                    "PlanStatsDocument.forbidden_moves", "PlanStatsDocument.accel_over_limit",
+                    "PlanStatsDocument.reversals_per_100", "PlanStatsDocument.outer_share",
+                    "PlanStatsDocument.smoothed_samples", "PlanStatsDocument.framing_limited_steps",
+                    "SuggestionDocument.value"}  # counts, shares; a suggestion's unit is its own member
 
 
 def _own_models() -> set[str]:

@@ -13,6 +13,7 @@ import numpy as np
 
 import camtrack
 from camtrack import Params, Weights
+from camtrack.defaults import scene_defaults
 from camtrack.validate import interval_violations, validate_plan
 
 
@@ -34,7 +35,7 @@ def _median_ms(fn, runs: int = 5) -> float:
 
 def test_paper_fig4_515_steps_within_25_ms_times_10():
     scene = camtrack.bundled_scene("paper-fig4")
-    limits = Params.from_dict(scene.tour.params or {})
+    limits = scene_defaults(scene)
     plan = camtrack.plan_tour(scene, weights=Weights(), params=_stricter(limits))
     assert plan.n == 515 and len(scene.obstacles) == 70
     report = validate_plan(scene, plan, limits)
@@ -45,7 +46,7 @@ def test_paper_fig4_515_steps_within_25_ms_times_10():
 
 def test_westport_2000_steps_within_100_ms_times_10():
     scene = camtrack.bundled_scene("westport")
-    limits = Params.from_dict(scene.tour.params)
+    limits = scene_defaults(scene)
     w = scene.tour.waypoints.tolist()
     loop = w + w[::-1][1:]
     plan = camtrack.plan_tour(scene, waypoints=np.array(loop + loop[1:] * 8), weights=Weights(direction=100, distance=0),

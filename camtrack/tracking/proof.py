@@ -64,7 +64,7 @@ PROOF_CONE_DEPTH = 8
 #: forbids the move.
 PROOF_CONE_PIECES = 16
 #: Moves proved between two looks at the deadline.
-PROOF_CHUNK = 128
+PROOF_CHUNK = 32
 #: The verdict of a move whose proof the deadline stopped (not a reason code).
 NOT_PROVED = -1
 

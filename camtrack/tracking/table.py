@@ -168,10 +168,32 @@ def _build_raster(geometry: shapely.Geometry, bounds: tuple[float, float, float,
         field[inside] = -cap
         idx = np.nonzero(near)[0]
         if len(idx):
-            d = shapely.distance(shapely.boundary(geometry), shapely.points(X[idx], Y[idx]))
-            d = np.minimum(d, cap)
+            d = _boundary_distance(geometry, X[idx], Y[idx], cap)
             field[idx] = np.where(inside[idx], -d, d)
     return ClearanceRaster(float(x0), float(y0), float(cell), field.reshape(ny, nx), float(cap))
+
+
+def _boundary_distance(geometry: shapely.Geometry, x: np.ndarray, y: np.ndarray, cap: float) -> np.ndarray:
+    """Distance of each point (x[i], y[i]) to the boundary of ``geometry``, at most ``cap``.
+
+    Exact: the boundary's edges in an STR tree, each point's nearest edge within ``cap``
+    (one distance to the whole boundary per point took O(vertices): 10 s for a scene of 648
+    pillars).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    parts = shapely.get_parts(shapely.boundary(geometry))
+    coords, part = shapely.get_coordinates(parts, return_index=True)
+    same = part[1:] == part[:-1]
+    edges = shapely.linestrings(np.stack([coords[:-1][same], coords[1:][same]], axis=1))
+    tree = shapely.STRtree(edges)
+    (which, _), dist = tree.query_nearest(shapely.points(x, y), max_distance=cap, return_distance=True,
+                                          all_matches=False)
+    out = np.full(len(x), cap)
+    out[which] = np.minimum(dist, cap)
+    return out
 
 
 def clearance_raster(scene: Scene, kind: str, cell: float, cap: float) -> ClearanceRaster | None:

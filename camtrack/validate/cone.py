@@ -112,11 +112,14 @@ def _eps(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, width: float) 
 
 
 def _unproved(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, j: np.ndarray, geoms: np.ndarray,
-              width: float) -> np.ndarray:
-    """Which sub-intervals' enclosures come within ``eps + CONE_TOL`` of their obstacle ``j``."""
+              width: float) -> tuple[np.ndarray, np.ndarray]:
+    """Which sub-intervals' enclosures come within ``eps + CONE_TOL`` of their obstacle ``j``,
+    and which of them never can be proved: ``eps`` is infinite where the camera comes
+    within ``TOL`` of the guide, and stays so in the half holding that instant."""
     h1, h2, eps = _enclosures(mo, k, a, b, width)
     lim = eps + CONE_TOL
-    return (shapely.distance(h1, geoms[j]) <= lim) | (shapely.distance(h2, geoms[j]) <= lim) | ~np.isfinite(eps)
+    hopeless = ~np.isfinite(eps)
+    return (shapely.distance(h1, geoms[j]) <= lim) | (shapely.distance(h2, geoms[j]) <= lim) | hopeless, hopeless
 
 
 def _end_hits(mo: Motion, index: Pieces, width: float) -> list[tuple[int, float, int]]:
@@ -183,8 +186,11 @@ def _near_violations(scene: Scene, mo: Motion, index: Pieces, width: float, out:
         key, a, b, mid = _drop_found(found, key, a, b, mid)
         key = np.concatenate([key, key])
         a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
-        still = _unproved(mo, key // nv, a, b, key % nv, geoms, width)
+        still, hopeless = _unproved(mo, key // nv, a, b, key % nv, geoms, width)
+        for i in np.nonzero(hopeless)[0].tolist():  # the pair stays unproved whatever the depth: stop now
+            found.setdefault(int(key[i]), ((a[i] + b[i]) / 2, "depth"))
         key, a, b = key[still], a[still], b[still]
+        key, a, b = _drop_found(found, key, a, b)
     for kj, aa, bb in zip(key.tolist(), a.tolist(), b.tolist()):
         found.setdefault(kj, ((aa + bb) / 2, "depth"))
     for kj in sorted(found):
