@@ -32,7 +32,6 @@ term ``w_time * f1`` of eq. (1) is the same for every complete path (see
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -66,9 +65,10 @@ class BeamOptions:
         Times the half width doubles after a band without a path, before the full DP.
     use_bfp : bool
         Whether BFP's path is a reference of the first band.
-    bfp_budget_s : float
-        Longest time BFP may take for that reference (seconds); a BFP stopped by it gives
-        the prefix it reached (a reference shorter than the tour holds its last value).
+    bfp_max_expanded : int
+        Most nodes BFP may expand for that reference; a BFP stopped by it gives the prefix
+        it reached (a reference shorter than the tour holds its last value). A count, not a
+        time, so that plans are the same on every machine.
     """
 
     half_width_deg: float = 40.0
@@ -76,7 +76,7 @@ class BeamOptions:
     refine_tol: float = 0.005
     widenings: int = 1
     use_bfp: bool = True
-    bfp_budget_s: float = 0.03
+    bfp_max_expanded: int = 8192
 
     def check(self) -> None:
         """Raise ``ValueError`` on an option out of range."""
@@ -216,7 +216,7 @@ def beam_search(
         refs += [r for r in references if len(r)]
         opts = replace(opts, refine_rounds=0)
     elif opts.use_bfp:
-        reference, expanded, generated = _bfp_reference(problem, table, start, stop, opts.bfp_budget_s)
+        reference, expanded, generated = _bfp_reference(problem, table, start, stop, opts.bfp_max_expanded)
         if stop.done():
             return BeamResult(SearchResult(stop.reason() or "timeout", np.zeros(0), np.zeros(0), expanded, generated),
                               0, 0, int(table.columns_known()))
@@ -244,13 +244,12 @@ def beam_search(
 
 
 def _bfp_reference(problem: TrackingProblem, table: TableChecker, start, stop: Termination,
-                   budget_s: float) -> tuple[np.ndarray | None, int, int]:
-    """BFP's path (or the prefix it reached within ``budget_s``) as a band reference, and
-    its expanded / generated counts. BFP touches a thin tube of the space: on the fly, not
-    from the tables."""
-    own = time.monotonic() + budget_s
-    limit = Termination(own if stop.deadline is None else min(own, stop.deadline), stop.cancel)
-    bfp = best_first_search(replace(problem, validity=table.exact), start=start, queue="two_level", deadline=limit)
+                   max_expanded: int) -> tuple[np.ndarray | None, int, int]:
+    """BFP's path (or the prefix it reached within ``max_expanded`` expansions) as a band
+    reference, and its expanded / generated counts. BFP touches a thin tube of the space:
+    on the fly, not from the tables."""
+    bfp = best_first_search(replace(problem, validity=table.exact), start=start, queue="two_level", deadline=stop,
+                            max_expanded=max_expanded)
     return (bfp.phi if len(bfp.phi) else None), bfp.expanded, bfp.generated
 
 

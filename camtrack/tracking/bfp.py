@@ -64,6 +64,7 @@ def best_first_search(
     deadline: float | Termination | None = None,
     progress: Callable[[float], None] | None = None,
     forbidden: Forbidden | None = None,
+    max_expanded: int | None = None,
 ) -> SearchResult:
     """BFP (figure 2) over the problem's space.
 
@@ -75,13 +76,13 @@ def best_first_search(
         from every legal configuration of the first slice, cheapest first.
     queue : {"two_level", "single"}
     deadline : float, Termination or None
-        When to stop (:class:`camtrack.termination.Termination`): past its deadline the
-        search ends with ``status="timeout"``, once cancelled with ``"cancelled"``.
+        Past its deadline the search ends ``"timeout"``, once cancelled ``"cancelled"``.
     progress : callable or None
         Called now and then with the fraction of time slices reached.
     forbidden : Forbidden, optional
-        Moves not to take (:class:`camtrack.kernels.steps.Forbidden`, from
-        :mod:`camtrack.tracking.proof`).
+        Moves not to take (:class:`camtrack.kernels.steps.Forbidden`, :mod:`camtrack.tracking.proof`'s).
+    max_expanded : int, optional
+        Stop as at a deadline past this many expansions (every :data:`CHUNK`): same answer on any machine.
 
     Returns
     -------
@@ -139,7 +140,8 @@ def best_first_search(
                         no_forbidden() if forbidden is None else forbidden)
     out = SearchOutput(np.zeros((n_t, N_REASONS), dtype=np.int64), np.array([len(heap), 0, generated], dtype=np.int64),
                        np.array([0.0, float(first_node), float("inf")]), np.zeros(10, dtype=np.int64))
-    status, goal, stopped = _run(problem, heap, two_level, state, out, Termination.of(deadline), progress)
+    status, goal, stopped = _run(problem, heap, two_level, state, out, Termination.of(deadline), progress,
+                                 max_expanded)
     expanded, generated = int(out.counters[1]), int(out.counters[2])
     checker.counts.evaluated += generated
     deepest_k, deepest_node = int(out.deepest[0]), int(out.deepest[1])
@@ -157,13 +159,16 @@ def best_first_search(
 
 
 def _run(problem: TrackingProblem, heap, two_level: bool, state: SearchState, out: SearchOutput,
-         stop: Termination, progress: Callable[[float], None] | None) -> tuple[int, int, str | None]:
+         stop: Termination, progress: Callable[[float], None] | None, max_expanded: int | None
+         ) -> tuple[int, int, str | None]:
     """Drive the compiled loop in chunks: (kernel status, goal node, why it was stopped or None)."""
     space, checker = problem.space, problem.validity
     args = (problem.track, problem.limits, problem.costs, problem.motion_grid, problem.view_grid, problem.view_all,
             state, out)
     while True:
         reason = stop.reason()
+        if reason is None and max_expanded is not None and out.counters[1] >= max_expanded:
+            reason = "timeout"
         if reason is not None:
             return BFP_EMPTY, -1, reason
         status, goal = bfp_kernel(heap, two_level, CHUNK, *args)
