@@ -268,9 +268,11 @@ def warm_up() -> float:
     t0 = time.perf_counter()
     scene = Scene.from_dict({
         "name": "warm-up", "bounds": [0, 0, 80, 60],
-        "obstacles": [{"id": "wall", "polygon": [[30, 40], [34, 40], [34, 44], [30, 44]]},
+        "obstacles": [{"id": "wall", "polygon": [[30, 24], [34, 24], [34, 44], [30, 44]]},
+                      {"id": "pillar", "polygon": [[44, 33], [46, 33], [46, 35], [44, 35]]},
                       {"id": "curtain", "polygon": [[50, 10], [52, 10], [52, 14], [50, 14]], "blocks": "view"}],
-        "tour": {"waypoints": [[20, 30], [40, 30]]}})
+        "tour": {"waypoints": [[20, 30], [40, 30]]}})  # the guide goes round the wall: its search runs too
     for planner in PLANNERS:
         plan_tour(scene, planner=planner)
+        plan_tour(scene, planner=planner, waypoints=np.array([[40.0, 30.0], [20.0, 30.0], [20.0, 50.0]]))
     return (time.perf_counter() - t0) * 1e3

@@ -51,8 +51,9 @@ def test_tour_params_override_the_defaults():
 
 def test_specs_cover_every_parameter_with_the_scenes_units():
     specs = {s.name: s for s in param_specs(camtrack.bundled_scene("westport"))}
-    assert set(specs) >= {f for f in camtrack.Params.__dataclass_fields__} | {"time", "direction", "distance",
-                                                                               "movement"}
+    assert set(specs) >= ({f for f in camtrack.Params.__dataclass_fields__} - {"grid"}) | {"time", "direction",
+                                                                                         "distance", "movement"}
+    assert "grid" not in specs  # still read for old requests, but the exact guide uses no grid
     assert specs["l0"].unit == "m" and specs["l0"].step == pytest.approx(0.01) and specs["v_max"].unit == "m/s"
     assert specs["l0"].minimum <= specs["l0"].default <= specs["l0"].maximum
     assert specs["queue"].kind == "choice" and "single" in specs["queue"].choices

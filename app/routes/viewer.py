@@ -35,6 +35,7 @@ from pydantic import BaseModel, Field
 from starlette.concurrency import run_in_threadpool
 
 from app.deps import get_service, require_api_key
+from app.errors import ServiceFieldError
 from app.events import CLOSED, EventBus
 from app.routes.plans import PlanId
 from app.schemas import Message
@@ -70,7 +71,8 @@ def session_key(request: Request, session: str | None = None) -> str:
     if not value:
         return LATEST
     if not re.match(SESSION_PATTERN, value) or value in ("api",):
-        raise HTTPException(422, "X-Camtrack-Session must be 1 to 128 printable ASCII characters")
+        raise ServiceFieldError("x-camtrack-session", "must be 1 to 128 printable ASCII characters (and not 'api')",
+                                source="header")
     return value
 
 
@@ -132,7 +134,8 @@ async def viewer_clear(request: Request) -> dict:
 def viewer_follow(body: Follow, request: Request) -> dict:
     key = session_key(request)
     if key == LATEST:
-        raise HTTPException(422, "following needs a session (X-Camtrack-Session)")
+        raise ServiceFieldError("x-camtrack-session", "following needs a session (X-Camtrack-Session)",
+                                source="header")
     return _viewer(request).follow(key, body.target)
 
 
