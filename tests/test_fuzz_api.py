@@ -35,7 +35,7 @@ from app.main import create_app
 
 EXAMPLES = int(os.environ.get("CAMTRACK_FUZZ_EXAMPLES", "25"))
 DERANDOMIZE = os.environ.get("CAMTRACK_FUZZ_RANDOM", "") == ""
-DEADLINE_S = 1.0
+DEADLINE_S = 3.0  # a default plan takes up to ~0.7 s on these 2 shared cores: a 504 (5xx) under load is not a bug found
 # a request may plan (deadline + grace); nothing else should take long
 SLOW_S = DEADLINE_S + 0.5 + 3.0
 
