@@ -43,7 +43,7 @@ test: install
 # longer fuzzing: schemathesis and the importer fuzzers with a larger, random budget
 FUZZ_EXAMPLES ?= 500
 fuzz: install
-	CAMTRACK_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) CAMTRACK_FUZZ_RANDOM=1 $(BIN)/python -m pytest -q -s \
+	HYPOTHESIS_PROFILE=explore CAMTRACK_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) CAMTRACK_FUZZ_RANDOM=1 $(BIN)/python -m pytest -q -s \
 		tests/test_fuzz_api.py tests/test_fuzz_importers.py
 
 # vulnerability audit of the installed, pinned dependencies (needs PyPI's JSON API or OSV)

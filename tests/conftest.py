@@ -3,15 +3,23 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Iterator
 from contextlib import ExitStack
 from pathlib import Path
 
 import pytest
 from fastapi.testclient import TestClient
+from hypothesis import settings as hypothesis_settings
 
 from app.config import Settings
 from app.main import create_app
+
+# Property tests run a fixed set of examples by default, so that a run (and CI) is repeatable;
+# HYPOTHESIS_PROFILE=explore (``make fuzz``) draws new random examples and keeps failures.
+hypothesis_settings.register_profile("repeatable", derandomize=True, database=None)
+hypothesis_settings.register_profile("explore", derandomize=False)
+hypothesis_settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 
 
 @pytest.fixture
@@ -37,7 +45,6 @@ def client(make_client: Callable[..., TestClient]) -> TestClient:
 
 
 # -- PostgreSQL (scripts/ensure_postgres.sh; the tests fail, not skip, without it) -------------
-import os  # noqa: E402
 import secrets  # noqa: E402
 import subprocess  # noqa: E402
 

@@ -183,7 +183,7 @@ def test_monotonic_in_radius(case, shrink) -> None:
     assert plans(scene, wps, replace(P, guide_radius=r2 * shrink))
 
 
-@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(st.one_of(gap_scenes(), clutter_scenes()))
 def test_every_sample_chord_is_clear(case) -> None:
     """The disc swept between consecutive samples keeps the radius from every obstacle and stays

@@ -178,7 +178,7 @@ class RoutePlanner:
         count = 1
         for i in range(len(wps) - 1):
             self.check_time()
-            leg = wps[i:i + 2] if direct[i] else self.leg(i)
+            leg = wps[i:i + 2] if direct[i] else _drop_near(self.leg(i), 1e-3 * margins(self.index)[0])
             parts.append(leg[1:])
             count += len(leg) - 1
             vidx.append(count - 1)
@@ -191,3 +191,16 @@ class RoutePlanner:
                              f"segment {j} of the planned path ({fmt_point(poly[j])} to {fmt_point(poly[j + 1])}), on "
                              f"the leg from waypoint {leg_i} to {leg_i + 1}, failed the exact clearance check")
         return poly, np.asarray(vidx, dtype=np.int64)
+
+
+def _drop_near(leg: np.ndarray, tol: float) -> np.ndarray:
+    """The leg's vertices (m, 2) without the interior ones within ``tol`` of the vertex kept
+    before them or of the leg's end: a corner a search puts a round-off away from a waypoint
+    makes a segment too short to sample or to measure (GEOS returns NaN for its distance).
+    ``tol`` is a thousandth of the search's clearance margin, so the segments stay clear."""
+    keep = [0]
+    for j in range(1, len(leg) - 1):
+        if math.dist(leg[j], leg[keep[-1]]) > tol and math.dist(leg[j], leg[-1]) > tol:
+            keep.append(j)
+    keep.append(len(leg) - 1)
+    return leg[keep]

@@ -46,11 +46,13 @@ def sample_polyline(poly: np.ndarray, vidx: np.ndarray, step: float,
     GuideError
         ``params.max_steps`` when more than ``max_steps`` samples are needed.
     """
-    cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(poly, axis=0).T))])
+    raw = np.hypot(*np.diff(poly, axis=0).T)
+    cum = np.concatenate([[0.0], np.cumsum(raw)])
     seg = np.diff(cum)
     # n_j = ceil(L_j / step) without adding a step for round-off when L_j is a multiple
     n = np.ceil(seg / step * (1.0 - 1e-12)).astype(np.int64)
     n[seg <= 0] = 0
+    n[(seg <= 0) & (raw > 0)] = 1  # shorter than the round-off of cum: one step, both vertices kept
     total = 1 + int(n.sum())
     if total > max_steps:
         raise GuideError(
@@ -62,8 +64,10 @@ def sample_polyline(poly: np.ndarray, vidx: np.ndarray, step: float,
     first = np.concatenate([[0], np.cumsum(n)])  # sample index of every vertex
     frac = (np.arange(total - 1) - first[seg_of]) / np.maximum(n[seg_of], 1)
     s = np.concatenate([cum[seg_of] + frac * seg[seg_of], [cum[-1]]])
-    # at a vertex s is its cumulative length exactly, and interp returns the vertex itself
     xy = np.stack([np.interp(s, cum, poly[:, 0]), np.interp(s, cum, poly[:, 1])], axis=1)
+    # a vertex's sample is the vertex itself: interp returns it too, except after a segment
+    # shorter than the round-off of the cumulative length (two vertices with one s)
+    xy[first] = poly
     return s, xy, first[np.asarray(vidx)]
 
 
