@@ -13,13 +13,15 @@ from typing import NamedTuple
 
 import numba as nb
 import numpy as np
+from numba import types
+from numba.typed import List
 
 from camtrack.kernels.edges import AMBIGUOUS, BOUNDS, COLLISION, DELTA, LEGAL, SPEED, classify_one, edges_in_box
 from camtrack.kernels.packs import camera_xy, in_range, node_cost
 from camtrack.kernels.steps import Forbidden, capsule_hits, distance_dips, forbidden_code, slice_span, step_key
 
-__all__ = ["BFP_EMPTY", "BFP_GOAL", "BFP_NEEDS", "BFP_PAUSED", "SearchOutput", "SearchState", "bfp_kernel",
-           "heap_fill", "queue_key"]
+__all__ = ["BFP_EMPTY", "BFP_GOAL", "BFP_NEEDS", "BFP_PAUSED", "HEAP_ENTRY", "SearchOutput", "SearchState", "bfp_kernel",
+           "heap_fill", "heap_size", "new_heap", "queue_key"]
 
 #: Status codes of :func:`bfp_kernel`.
 BFP_GOAL, BFP_EMPTY, BFP_PAUSED, BFP_NEEDS = 0, 1, 2, 3
@@ -92,6 +94,23 @@ def queue_key(two_level, k, f):
     if two_level:
         return (float(-k), float(f))
     return (float(f), 0.0)
+
+
+#: An OPEN entry: (key1, key2, counter, node).
+HEAP_ENTRY = types.Tuple((types.float64, types.float64, types.int64, types.int64))
+
+
+@nb.njit(cache=True)
+def new_heap():
+    """An empty OPEN heap of :data:`HEAP_ENTRY` (made in compiled code: a typed list made or
+    measured from Python compiles its methods in every process, half a second)."""
+    return List.empty_list(HEAP_ENTRY)
+
+
+@nb.njit(cache=True)
+def heap_size(heap):
+    """Entries in OPEN."""
+    return len(heap)
 
 
 @nb.njit(cache=True, nogil=True)

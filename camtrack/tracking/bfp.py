@@ -32,10 +32,9 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from numba import types
-from numba.typed import List
 
-from camtrack.kernels.bfp import BFP_EMPTY, BFP_NEEDS, BFP_PAUSED, SearchOutput, SearchState, bfp_kernel, heap_fill
+from camtrack.kernels.bfp import (BFP_EMPTY, BFP_NEEDS, BFP_PAUSED, SearchOutput, SearchState, bfp_kernel, heap_fill,
+                                  heap_size, new_heap)
 from camtrack.kernels.edges import N_REASONS
 from camtrack.kernels.steps import Forbidden, no_forbidden
 from camtrack.termination import Termination
@@ -53,7 +52,6 @@ CHUNK = 4096
 
 _START = -1  # a given (possibly off-grid) start configuration
 _ROOT = -2  # the parent of the first configuration of a path
-_HEAP_ENTRY = types.Tuple((types.float64, types.float64, types.int64, types.int64))
 
 
 def best_first_search(
@@ -95,7 +93,7 @@ def best_first_search(
     if n_t < 1:
         raise ValueError("empty trajectory")
     ss = space.slice_size
-    heap = List.empty_list(_HEAP_ENTRY)
+    heap = new_heap()
     two_level = queue == "two_level"
     visited = np.zeros(n_t * ss, dtype=np.bool_)
     parent = np.full(n_t * ss, _ROOT, dtype=np.int32)
@@ -108,7 +106,7 @@ def best_first_search(
             return _stopped(space, "infeasible", 0, reason_counts(code), 0, 1)
         i_s, j_s = space.nearest_index(phi_s, l_s)
         sx, sy = (float(v) for v in space.camera_xy(0, np.array([phi_s]), np.array([l_s]))[0])
-        heap.append((0.0, 0.0, 0, _START))  # queue_key(., 0, 0.0) for either queue
+        heap_fill(heap, two_level, 0, np.zeros(1), np.array([_START], dtype=np.int64))  # (0, 0, 0, _START)
         first_node = _START
         generated = 1
     else:
@@ -138,7 +136,7 @@ def best_first_search(
     state = SearchState(visited, parent, np.full(n_t * ss, 255, dtype=np.uint8), tables, bool(checker.tabulated),
                         cam0x, cam0y, int(i_s), int(j_s), float(sx), float(sy),
                         no_forbidden() if forbidden is None else forbidden)
-    out = SearchOutput(np.zeros((n_t, N_REASONS), dtype=np.int64), np.array([len(heap), 0, generated], dtype=np.int64),
+    out = SearchOutput(np.zeros((n_t, N_REASONS), dtype=np.int64), np.array([heap_size(heap), 0, generated], dtype=np.int64),
                        np.array([0.0, float(first_node), float("inf")]), np.zeros(10, dtype=np.int64))
     status, goal, stopped = _run(problem, heap, two_level, state, out, Termination.of(deadline), progress,
                                  max_expanded)
