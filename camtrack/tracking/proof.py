@@ -27,8 +27,9 @@ the search's answers true: ``infeasible`` then means that no path of the grid is
 between samples. The feasible prefix of an ``infeasible`` answer is proved the same way (so
 it still ends right before the failing time step); a search stopped by its deadline keeps
 its path up to the first unprovable step. Each step is proved once (:class:`StepProver`
-remembers the answers), and only the returned paths' steps (with the moves around a failed
-one, :meth:`StepProver.around`) are proved, never every generated move.
+remembers the answers), and only the returned paths' steps (from round
+:data:`AROUND_FROM_ROUND` on, with the moves around a failed one, :meth:`StepProver.around`)
+are proved, never every generated move.
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ from camtrack.validate.cone import cone_interval_violations
 from camtrack.validate.motion import (Motion, capsule_violations, range_interval_violations,
                                       speed_interval_violations)
 
-__all__ = ["MAX_ROUNDS", "ProofStats", "StepProver", "move_codes", "proved_search", "revert_unproved", "step_codes"]
+__all__ = ["AROUND_FROM_ROUND", "MAX_ROUNDS", "ProofStats", "StepProver", "move_codes", "proved_search", "revert_unproved", "step_codes"]
 
 #: Most searches of one plan (the first and its re-runs) before the proof gives up.
 MAX_ROUNDS = 256
@@ -63,8 +64,15 @@ PROOF_CONE_DEPTH = 8
 #: Unproved sub-intervals of one (move, obstacle) pair at one depth past which the proof
 #: forbids the move.
 PROOF_CONE_PIECES = 16
-#: Moves proved between two looks at the deadline.
-PROOF_CHUNK = 32
+#: Moves proved between two looks at the deadline (about 10 ms of proofs; each call of the
+#: validators costs about 1.5 ms besides its moves, so smaller chunks cost more).
+PROOF_CHUNK = 128
+#: The round from which the moves around a failed step are proved with it
+#: (:meth:`StepProver.around`). On the bundled scenes every plan needs at most 3 rounds
+#: without them, with the same paths, and they cost 81 proofs per failed step (+240 ms on
+#: paper-fig4 under the direction weight); they save rounds where failures cluster (BFP on
+#: westport: 5 rounds without them, 2 with).
+AROUND_FROM_ROUND = 3
 #: The verdict of a move whose proof the deadline stopped (not a reason code).
 NOT_PROVED = -1
 
@@ -292,9 +300,10 @@ def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None],
         if res.status not in ("ok", "infeasible"):  # stopped: what it has, up to the first unproved step
             return _cut(res, int(bad[0])), stats
         banned.update(zip(keys[bad].tolist(), codes[bad].tolist()))
-        near_keys, near_codes = prover.around(res.phi, res.l, bad)
-        fails = near_codes != 0
-        banned.update(zip(near_keys[fails].tolist(), near_codes[fails].tolist()))
+        if stats.rounds >= AROUND_FROM_ROUND:
+            near_keys, near_codes = prover.around(res.phi, res.l, bad)
+            fails = near_codes != 0
+            banned.update(zip(near_keys[fails].tolist(), near_codes[fails].tolist()))
         stats.proved = len(prover.known)
         stats.forbidden = len(banned)
         why = stop.reason() or ("rounds" if stats.rounds >= max_rounds else None)
