@@ -59,6 +59,7 @@ bench: install
 	$(BIN)/python benchmarks/bench_planners.py
 	$(BIN)/python benchmarks/bench_quality.py
 	$(BIN)/python benchmarks/bench_api.py
+	$(BIN)/python benchmarks/bench_cli.py
 	$(BIN)/python benchmarks/bench_page.py
 	$(BIN)/python benchmarks/bench_storm.py
 	$(BIN)/python benchmarks/bench_burst.py

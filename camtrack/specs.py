@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 from camtrack.defaults import LENGTHS, SPEEDS, Scale, scene_defaults, scene_scale
-from camtrack.documents import PARAM_FIELDS, WEIGHT_FIELDS
+from camtrack.fields import PARAM_FIELDS, WEIGHT_FIELDS
 from camtrack.params import Params, Weights
 from camtrack.scene import Scene
 

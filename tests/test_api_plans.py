@@ -65,6 +65,16 @@ def test_delete(client, fig4):
     assert client.delete(f"/api/plans/{fig4['id']}").status_code == 404
 
 
+def test_a_deleted_plan_is_not_served_from_the_export_cache(client, fig4):
+    url = f"/api/plans/{fig4['id']}/export"
+    first = client.get(url, params={"format": "csv"})
+    assert first.status_code == 200 and first.content.startswith(b"t [s],")
+    assert client.get(url, params={"format": "csv"}).content == first.content  # cached
+    assert client.delete(f"/api/plans/{fig4['id']}").status_code == 204
+    for fmt in ("csv", "json"):
+        assert client.get(url, params={"format": fmt}).status_code == 404
+
+
 @pytest.mark.parametrize("path", ["/api/plans/AAAAAAAAAAAA", "/api/plans/AAAAAAAAAAAA/export",
                                   "/api/plans/short", "/api/plans/..%2F..%2Fsecret12"])
 def test_unknown_or_bad_plan_ids(client, path):

@@ -59,8 +59,8 @@ async def export_plan_route(plan_id: PlanId, service: PlanService = Depends(get_
                             format: Annotated[Literal["json", "csv", "gltf", "mp4", "html"], Query()] = "json",  # noqa: A002
                             speed: Annotated[float, Query(gt=0, le=64, description="mp4 / html: x real time")] = 4.0
                             ) -> Response:
+    row = service.row(plan_id)  # a deleted or expired plan is gone, cached export or not
     if format == "json":
-        row = service.row(plan_id)
         return Response(row.doc.encode(), media_type="application/json",
                         headers={"Content-Disposition": f'attachment; filename="plan-{plan_id}.json"'})
     key = (plan_id, format, float(speed))
