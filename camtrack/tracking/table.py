@@ -155,21 +155,10 @@ def _build_raster(geometry: shapely.Geometry, bounds: tuple[float, float, float,
     if geometry is not None and not geometry.is_empty:
         shapely.prepare(geometry)
         inside = shapely.contains_xy(geometry, X, Y)
-        # Buffers are polygonal approximations of round offsets (chords inside arcs): grow
-        # the outer one and the inner one's erosion a little so that they are conservative.
-        grow = cap * 1.05 + 10 * TOL
-        outer = shapely.buffer(geometry, grow)
-        inner = shapely.buffer(geometry, -grow)
-        shapely.prepare(outer)
-        near = shapely.contains_xy(outer, X, Y)
-        if inner is not None and not inner.is_empty:
-            shapely.prepare(inner)
-            near &= ~shapely.contains_xy(inner, X, Y)
-        field[inside] = -cap
-        idx = np.nonzero(near)[0]
-        if len(idx):
-            d = _boundary_distance(geometry, X[idx], Y[idx], cap)
-            field[idx] = np.where(inside[idx], -d, d)
+        # the nearest boundary edge of every cell within cap (the STR tree skips the others
+        # at once): exact, and the rest is +-cap
+        d = _boundary_distance(geometry, X, Y, cap)
+        field = np.where(inside, -d, d)
     return ClearanceRaster(float(x0), float(y0), float(cell), field.reshape(ny, nx), float(cap))
 
 
