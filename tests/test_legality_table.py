@@ -95,3 +95,30 @@ def test_modes_give_identical_plans_on_random_problems(seed, n_obs, w, planner):
     np.testing.assert_array_equal(ra.l, rb.l)
     if ra.failure is not None:
         assert ra.failure.time_index == rb.failure.time_index
+
+
+@pytest.mark.parametrize("sid", sorted(bundled_scenes()))
+def test_the_compiled_distance_field_is_shapelys_to_the_bit(sid) -> None:
+    """The raster's distances (a compiled GEOS point-to-segment) equal shapely's nearest-edge
+    distances exactly, cell for cell, capped, on a grid that does not line up with the map."""
+    import shapely
+
+    from camtrack.kernels.raster import distance_field
+
+    scene = bundled_scenes()[sid]
+    edges = np.concatenate([np.column_stack([c[:-1], c[1:]]) for c in
+                            (shapely.get_coordinates(r) for r in
+                             shapely.get_parts(shapely.boundary(scene.any_geometry)))])
+    x0, y0, x1, y1 = scene.bounds
+    xs = np.linspace(x0 - 1.3, x1 + 0.7, 203)
+    ys = np.linspace(y0 - 0.9, y1 + 1.1, 187)
+    cap = 0.02 * max(x1 - x0, y1 - y0)
+    got = distance_field(np.ascontiguousarray(edges), xs, ys, cap)
+    X, Y = np.meshgrid(xs, ys)
+    tree = shapely.STRtree(shapely.linestrings(edges.reshape(-1, 2, 2)))
+    (which, _), dist = tree.query_nearest(shapely.points(X.ravel(), Y.ravel()), max_distance=cap,
+                                          return_distance=True, all_matches=False)
+    want = np.full(X.size, cap)
+    want[which] = np.minimum(dist, cap)
+    np.testing.assert_array_equal(got.ravel(), want)
+    assert (got < cap).any() and (got == cap).any()

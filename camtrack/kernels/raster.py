@@ -18,9 +18,67 @@ import numpy as np
 from camtrack.kernels.edges import LEGAL, OCCLUSION, cone_code
 from camtrack.kernels.packs import camera_xy
 
-__all__ = ["bisect_cones", "ray_pass"]
+__all__ = ["bisect_cones", "distance_field", "point_segment_distance", "ray_pass"]
 
 _CLEAR, _BLOCKED, _OPEN = 0, 1, 2
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def point_segment_distance(px, py, ax, ay, bx, by):
+    """Distance from (px, py) to the segment (ax, ay)-(bx, by): GEOS's
+    ``Distance::pointToSegment``, operation for operation, so the same double as
+    ``shapely.distance`` gives for a point and a two-point line."""
+    if ax == bx and ay == by:
+        return math.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
+    len2 = (bx - ax) * (bx - ax) + (by - ay) * (by - ay)
+    r = ((px - ax) * (bx - ax) + (py - ay) * (by - ay)) / len2
+    if r <= 0.0:
+        return math.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
+    if r >= 1.0:
+        return math.sqrt((px - bx) * (px - bx) + (py - by) * (py - by))
+    s = ((ay - py) * (bx - ax) - (ax - px) * (by - ay)) / len2
+    return abs(s) * math.sqrt(len2)
+
+
+@nb.njit(cache=True, nogil=True)
+def distance_field(edges, xs, ys, cap):
+    """Each raster cell centre's distance to the nearest edge, at most ``cap``.
+
+    Each edge visits the cells of its bounding box grown by ``cap`` (a cell farther away
+    keeps ``cap`` or a nearer edge's distance), so the cost is the edges' area, not the
+    raster's times the edges.
+
+    Parameters
+    ----------
+    edges : ndarray, shape (E, 4)
+        Segments (ax, ay, bx, by).
+    xs, ys : ndarray, shape (nx,), (ny,)
+        Cell centres along x and y, increasing and evenly spaced.
+
+    Returns
+    -------
+    ndarray, shape (ny, nx)
+    """
+    nx, ny = len(xs), len(ys)
+    out = np.full((ny, nx), cap)
+    if nx == 0 or ny == 0:
+        return out
+    cx = (xs[-1] - xs[0]) / (nx - 1) if nx > 1 else 1.0
+    cy = (ys[-1] - ys[0]) / (ny - 1) if ny > 1 else 1.0
+    for e in range(edges.shape[0]):
+        ax, ay, bx, by = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
+        # one cell of slack on each side: rounding never drops a cell within cap
+        i0 = max(0, int(math.floor((min(ax, bx) - cap - xs[0]) / cx)) - 1)
+        i1 = min(nx - 1, int(math.ceil((max(ax, bx) + cap - xs[0]) / cx)) + 1)
+        j0 = max(0, int(math.floor((min(ay, by) - cap - ys[0]) / cy)) - 1)
+        j1 = min(ny - 1, int(math.ceil((max(ay, by) + cap - ys[0]) / cy)) + 1)
+        for j in range(j0, j1 + 1):
+            py = ys[j]
+            for i in range(i0, i1 + 1):
+                d = point_segment_distance(xs[i], py, ax, ay, bx, by)
+                if d < out[j, i]:
+                    out[j, i] = d
+    return out
 
 
 @nb.njit(cache=True, nogil=True, inline="always")

@@ -56,7 +56,7 @@ import shapely
 
 from camtrack.geometry import EPS, camera_positions, discs_inside
 from camtrack.kernels.packs import Limits
-from camtrack.kernels.raster import bisect_cones, ray_pass
+from camtrack.kernels.raster import bisect_cones, distance_field, ray_pass
 from camtrack.scene import Scene
 from camtrack.tracking.space import TrackingSpace
 from camtrack.tracking.validity import ExactChecker, Reason
@@ -149,40 +149,25 @@ def _build_raster(geometry: shapely.Geometry, bounds: tuple[float, float, float,
     ny = int(math.ceil((ymax - ymin + 2 * pad) / cell))
     xs = x0 + cell * (np.arange(nx) + 0.5)
     ys = y0 + cell * (np.arange(ny) + 0.5)
-    X, Y = np.meshgrid(xs, ys)
-    X, Y = X.ravel(), Y.ravel()
-    field = np.full(X.shape, cap)
+    field = np.full((ny, nx), cap)
     if geometry is not None and not geometry.is_empty:
         shapely.prepare(geometry)
+        X, Y = np.meshgrid(xs, ys)
         inside = shapely.contains_xy(geometry, X, Y)
-        # the nearest boundary edge of every cell within cap (the STR tree skips the others
-        # at once): exact, and the rest is +-cap
-        d = _boundary_distance(geometry, X, Y, cap)
+        d = distance_field(_boundary_edges(geometry), xs, ys, cap)
         field = np.where(inside, -d, d)
-    return ClearanceRaster(float(x0), float(y0), float(cell), field.reshape(ny, nx), float(cap))
+    return ClearanceRaster(float(x0), float(y0), float(cell), field, float(cap))
 
 
-def _boundary_distance(geometry: shapely.Geometry, x: np.ndarray, y: np.ndarray, cap: float) -> np.ndarray:
-    """Distance of each point (x[i], y[i]) to the boundary of ``geometry``, at most ``cap``.
-
-    Exact: the boundary's edges in an STR tree, each point's nearest edge within ``cap``
-    (one distance to the whole boundary per point took O(vertices): 10 s for a scene of 648
-    pillars).
-
-    Returns
-    -------
-    ndarray, shape (n,)
-    """
+def _boundary_edges(geometry: shapely.Geometry) -> np.ndarray:
+    """The edges (E, 4) of the boundary of ``geometry``: (ax, ay, bx, by), every ring's
+    consecutive vertices (:func:`camtrack.kernels.raster.distance_field` measures the
+    raster's exact distances to them; an STR tree of them took 0.3 s on paper-fig4, and
+    one distance to the whole boundary per cell 10 s on a scene of 648 pillars)."""
     parts = shapely.get_parts(shapely.boundary(geometry))
     coords, part = shapely.get_coordinates(parts, return_index=True)
     same = part[1:] == part[:-1]
-    edges = shapely.linestrings(np.stack([coords[:-1][same], coords[1:][same]], axis=1))
-    tree = shapely.STRtree(edges)
-    (which, _), dist = tree.query_nearest(shapely.points(x, y), max_distance=cap, return_distance=True,
-                                          all_matches=False)
-    out = np.full(len(x), cap)
-    out[which] = np.minimum(dist, cap)
-    return out
+    return np.ascontiguousarray(np.column_stack([coords[:-1][same], coords[1:][same]]))
 
 
 def clearance_raster(scene: Scene, kind: str, cell: float, cap: float) -> ClearanceRaster | None:
