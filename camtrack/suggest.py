@@ -6,8 +6,10 @@ The parameters tried, each in the direction that relaxes the camera's constraint
 ``must_see_width`` (down) and ``fov_half_angle_deg`` (up). The search steps toward each
 parameter's extreme in geometric steps, all parameters at the same step before the next
 (so the first value that plans ok is among the nearest), then bisects between the last
-value that failed and the first that planned ok. Every candidate is planned in full; the
-whole search keeps to a time budget (:data:`BUDGET_S`).
+value that failed and the first that planned ok. Every candidate is planned in full, by the
+optimal planner (:data:`TRIAL_PLANNER`: complete over the same grid as the others, so the
+same verdict, and the fastest to prove a tour infeasible); the fix found is then planned
+with the request's own planner. The whole search keeps to a time budget (:data:`BUDGET_S`).
 
 Examples
 --------
@@ -31,7 +33,7 @@ from camtrack.planner import plan_tour
 from camtrack.scene import Scene
 from camtrack.termination import Termination
 
-__all__ = ["BUDGET_S", "LEVELS", "SUGGESTED", "Fix", "suggest_fix", "tried"]
+__all__ = ["BUDGET_S", "LEVELS", "SUGGESTED", "TRIAL_PLANNER", "Fix", "suggest_fix", "tried"]
 
 #: The parameters a suggestion may change, in the order they are tried at each step.
 SUGGESTED = ("l_min", "camera_radius", "phi_range_deg", "v_max", "must_see_width", "fov_half_angle_deg")
@@ -39,6 +41,10 @@ SUGGESTED = ("l_min", "camera_radius", "phi_range_deg", "v_max", "must_see_width
 LEVELS = (0.125, 0.25, 0.5, 1.0)
 #: The whole search's time budget (s).
 BUDGET_S = 3.0
+#: The planner that decides the candidates. Its DP stops at the first time step no path
+#: reaches: the museum with a 3 m camera radius is infeasible in 90 ms for it, 1.1 s for
+#: BFP (which expands every reachable configuration first), 0.2-0.45 s for beam.
+TRIAL_PLANNER = "optimal"
 #: Bisection steps between the last failing and the first feasible value.
 BISECTIONS = 4
 
@@ -100,7 +106,7 @@ class _Trial:
     def expired(self) -> bool:
         return self.stop.reason() is not None
 
-    def ok(self, name: str, value: float) -> bool | None:
+    def ok(self, name: str, value: float, planner: str = TRIAL_PLANNER) -> bool | None:
         """Whether the tour plans ok with ``name = value``; None when the budget ran out."""
         if self.expired():
             return None
@@ -110,7 +116,7 @@ class _Trial:
         try:
             cand.check()
             plan = plan_tour(self.scene, waypoints=self.waypoints, weights=self.weights, params=cand,
-                             planner=self.planner, start=self.start, deadline=self.stop)
+                             planner=planner, start=self.start, deadline=self.stop)
         except FieldError:
             return False
         self.tried += 1
@@ -191,6 +197,10 @@ def suggest_fix(scene: Scene, *, waypoints: np.ndarray | None = None, weights: W
                     done.add(name)
                 continue
             best = _refine(trial, name, last_bad[name], value, far)
+            if planner != TRIAL_PLANNER and not trial.ok(name, best, planner):
+                if report is not None:  # the request's planner ran out of time (or rounds)
+                    report["exhausted"] = False
+                return None
             return Fix(name, best, _unit(name, scene.units or "units"), "<=" if far < start else ">=").to_dict()
     if report is not None:
         report["exhausted"] = True
