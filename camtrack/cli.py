@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from camtrack.bundled import bundled_scene, bundled_scenes
-from camtrack.defaults import scene_defaults, scene_scale
+from camtrack.defaults import across_tour, scene_defaults, scene_scale
 from camtrack.errors import FieldError
 from camtrack.plan import Plan
 from camtrack.planner import DEFAULT_PLANNER, PLANNERS
@@ -94,6 +94,8 @@ def _summary(plan, units: str = "units") -> str:
 
 #: The deadline of ``camtrack plan`` unless ``--deadline`` gives another (s).
 DEFAULT_DEADLINE_S = 60.0
+#: ``--waypoints across``: a tour across the scene's largest open area (:func:`camtrack.defaults.across_tour`).
+ACROSS = "across"
 
 
 def _value(text: str) -> Any:
@@ -153,7 +155,7 @@ def _named(e: FieldError, params: dict[str, Any], weights: dict[str, Any]) -> st
     if head == "weights" and name in weights:
         return f"--weights {name}={weights[name]}: {e.message}"
     if head == "waypoints":
-        return f"--waypoints: {e}"
+        return f"--waypoints: {e.message}"
     return str(e)
 
 
@@ -170,7 +172,14 @@ def _plan_doc(args: argparse.Namespace, params: dict[str, Any], weights: dict[st
         doc = {"scene": scene.to_dict()}
     else:
         raise ValueError("give a SCENE or --request REQUEST.json")
-    if args.waypoints is not None:
+    if args.waypoints is not None and args.waypoints.strip() == ACROSS:
+        if args.request:
+            raise ValueError(f"--waypoints {ACROSS}: give a SCENE, not --request")
+        wps = across_tour(scene)
+        if wps is None:
+            raise ValueError(f"--waypoints {ACROSS}: {args.scene} has no open area wide enough for a guide")
+        doc["waypoints"] = wps.tolist()
+    elif args.waypoints is not None:
         doc["waypoints"] = _waypoints(args.waypoints)
     if params:
         doc["params"] = {**(doc.get("params") or {}), **params}
@@ -336,7 +345,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "parameters not given come from the scene's defaults (camtrack scenes --defaults)")
     p.add_argument("scene", nargs="?", help="a scene file (any imported format) or a bundled scene id")
     p.add_argument("--request", help="a plan request document (JSON)")
-    p.add_argument("--waypoints", help='the tour: "x,y x,y ..." in scene units (default: the scene\'s tour)')
+    p.add_argument("--waypoints", help='the tour: "x,y x,y ..." in scene units, or "across" (from one end of the '
+                                       'largest open area to the other); default: the scene\'s tour')
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="a planning parameter, e.g. l_min=2 (repeatable; grid=256,256, dt=none)")
     p.add_argument("--weights", action="append", metavar="NAME=VALUE",

@@ -28,11 +28,14 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Any
 
-from camtrack.errors import ParamsError
+import numpy as np
+
+from camtrack.errors import ParamsError, SceneError
 from camtrack.params import Params
 from camtrack.scene import Scene
+from camtrack.scene.across import across_waypoints
 
-__all__ = ["METRES_PER_UNIT", "Scale", "effective_params", "scene_defaults", "scene_scale"]
+__all__ = ["METRES_PER_UNIT", "Scale", "across_tour", "effective_params", "no_tour_message", "scene_defaults", "scene_scale"]
 
 #: Metric units camtrack knows, in metres.
 METRES_PER_UNIT = {"m": 1.0, "metre": 1.0, "meter": 1.0, "metres": 1.0, "meters": 1.0, "cm": 0.01, "mm": 0.001,
@@ -144,3 +147,26 @@ def effective_params(scene: Scene, given: Any = None, *, where: str = "params") 
     if not given:
         return base
     return Params.from_dict({**base.to_dict(), **given}, where=where)
+
+
+def across_tour(scene: Scene) -> np.ndarray | None:
+    """A tour (2, 2) across the largest open area of a scene without one, with room for the
+    camera where there is (clearance ``l_min + camera_radius`` of the scene's defaults, else
+    less, down to 1.5 guide radii), or None when no open area is wide enough."""
+    d = scene_defaults(scene)
+    try:
+        return across_waypoints(scene, clearances=(d.l_min + d.camera_radius, 3 * d.guide_radius,
+                                                   2 * d.guide_radius, 1.5 * d.guide_radius))
+    except SceneError:
+        return None
+
+
+def no_tour_message(scene: Scene) -> str:
+    """What to say when a scene without a tour is planned without waypoints: give some, and
+    which would cross its largest open area (:func:`across_tour`)."""
+    wps = across_tour(scene)
+    if wps is None:
+        return f"scene {scene.name!r} has no default tour: give waypoints"
+    pts = " ".join(f"{x:.6g},{y:.6g}" for x, y in wps)
+    return (f"scene {scene.name!r} has no default tour: give waypoints (for one across its largest open area: "
+            f"{pts}; the CLI's --waypoints across)")

@@ -15,7 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from camtrack.defaults import scene_defaults
+from camtrack.defaults import no_tour_message, scene_defaults
 from camtrack.errors import ParamsError, SceneError
 from camtrack.estimate import SizeLimits, check_size, check_speed, estimate
 from camtrack.guide import SearchTimeout, plan_guide
@@ -230,7 +230,7 @@ def plan_tour(
         raise ParamsError("planner", f"unknown planner {planner!r}; use one of {', '.join(PLANNERS)}")
     if waypoints is None:
         if scene.tour is None:
-            raise SceneError("waypoints", f"scene {scene.name!r} has no default tour: give waypoints")
+            raise SceneError("waypoints", no_tour_message(scene))
         waypoints = scene.tour.waypoints
         if params.guide_heading_deg is None and scene.tour.heading_deg is not None:
             params = replace(params, guide_heading_deg=scene.tour.heading_deg)

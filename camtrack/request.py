@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from camtrack.defaults import effective_params
+from camtrack.defaults import effective_params, no_tour_message
 from camtrack.errors import RequestError, prefixed
 from camtrack.estimate import SizeLimits
 from camtrack.params import Params, ParamsError, Weights
@@ -96,7 +96,7 @@ class PlanRequest:
             except SceneError as e:
                 raise RequestError(e.where, e.message) from None
         elif scene.tour is None:
-            raise RequestError("waypoints", f"scene {scene.name!r} has no default tour: give waypoints")
+            raise RequestError("waypoints", no_tour_message(scene))
         start = None
         if doc.get("start") is not None:
             s = doc["start"]

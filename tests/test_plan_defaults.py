@@ -11,6 +11,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import camtrack
@@ -127,6 +128,29 @@ def test_cli_plans_waypoints_params_and_weights(tmp_path, capsys):
     assert plan["status"] == "ok" and plan["waypoints"] == [[3, 3], [20, 3], [20, 15]]
     assert plan["params"]["l_min"] == 2 and plan["params"]["v_max"] == 3 and plan["params"]["l_max"] == 5
     assert plan["weights"]["direction"] == 100 and "m/s" in err
+
+
+def test_a_scene_without_a_tour_names_one_across_it_and_the_cli_plans_it(tmp_path, capsys):
+    """Planned without waypoints, a map with no tour is refused with the waypoints of one
+    across its largest open area; ``--waypoints across`` plans exactly those, ok and valid
+    at every instant."""
+    room = {"name": "room", "units": "m", "bounds": [0, 0, 20, 12],
+            "obstacles": [{"id": "table", "polygon": [[8, 4], [12, 4], [12, 8], [8, 8]]}]}
+    scene = _write(tmp_path, room)
+    assert main(["plan", scene]) == 2
+    err = capsys.readouterr().err
+    assert "has no default tour" in err and "--waypoints across" in err
+    pts = [[float(v) for v in p.split(",")] for p in err.split("largest open area: ")[1].split(";")[0].split()]
+    out = tmp_path / "plan.json"
+    assert main(["plan", scene, "--waypoints", "across", "--out", str(out)]) == 0, capsys.readouterr().err
+    plan = json.loads(out.read_text())
+    assert plan["status"] == "ok" and len(plan["waypoints"]) == 2
+    np.testing.assert_allclose(plan["waypoints"], pts, atol=1e-4)  # the message prints 6 digits
+    assert (plan["waypoints"][1][0] - plan["waypoints"][0][0]) ** 2 + (plan["waypoints"][1][1] - plan["waypoints"][0][1]) ** 2 > 10 ** 2
+    assert validate_plan(Scene.from_dict(room), camtrack.Plan.from_dict(plan)).ok
+    with pytest.raises(camtrack.RequestError, match="largest open area"):
+        _req(room)
+    assert main(["plan", "--request", str(tmp_path / "x.json"), "--waypoints", "across"]) == 2
 
 
 @pytest.mark.parametrize("argv, names", [
