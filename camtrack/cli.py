@@ -306,7 +306,8 @@ def cmd_import(args: argparse.Namespace) -> int:
         sys.stdout.write(text + "\n")
     summary = scene.extra.get("import") if isinstance(scene.extra.get("import"), dict) else {}
     res = f", resolution {scene.resolution:g} {scene.units}" if scene.resolution is not None else ""
-    tour = f", tour of {len(scene.tour.waypoints)} waypoints" if scene.tour is not None else ", no tour"
+    tour = (f", tour of {len(scene.tour.waypoints)} waypoints" if scene.tour is not None
+            else f", no tour (plan one with --waypoints \"x,y x,y ...\" or --waypoints {ACROSS})")
     print(f"imported {args.map} ({summary.get('format', 'scene')}): {len(scene.obstacles)} obstacles in "
           f"{scene.width:g} x {scene.height:g} {scene.units}{res}{tour}", file=sys.stderr)
     counts = [f"{k} {v}" for k, v in summary.items()
