@@ -254,7 +254,10 @@ def test_a_million_vertices_is_refused_quickly_by_the_limit(fmt):
     else:
         out = upload("big.json", json.dumps({"bounds": [0, 0, 1000, 1000], "obstacles": [{"polygon": MILLION}]}).encode())
     refused(out, "limit")
-    assert time.monotonic() - t0 < 2.0 + (1.5 if fmt == "upload" else 0.0)  # json parsing of ~20 MB
+    # the refusal is the point; the bound only catches a hang or a quadratic pass, generous for a
+    # loaded 2-core machine (0.6 s and 2.5 s there for geojson and the upload, whose ~20 MB of
+    # JSON is written and parsed; a 2 s bound failed there while another suite ran)
+    assert time.monotonic() - t0 < 8.0 + (6.0 if fmt == "upload" else 0.0)
 
 
 def test_many_obstacles_are_refused_by_the_limit():
