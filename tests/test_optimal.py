@@ -17,7 +17,7 @@ from camtrack.bundled import bundled_scene
 from camtrack.params import Params, Weights
 from camtrack.scene import Scene
 from camtrack.planner import plan_tour, track
-from camtrack.tracking import (NEIGHBOUR_OFFSETS, ExactChecker, Reason, TargetTrajectory, TrackingProblem,
+from camtrack.tracking import (NEIGHBOUR_OFFSETS, CostModel, ExactChecker, Reason, TargetTrajectory, TrackingProblem,
                                best_first_search, optimal_search)
 from camtrack.tracking.proof import proved_search
 from camtrack.validate import validate_plan
@@ -110,13 +110,14 @@ def test_optimal_cost_at_most_bfp(seed, n_obs, w, given_start):
         _assert_feasible_path(space, scene, opt, problem.motion.limit)
         c_opt = _cost(space, cost, opt)
         ref = _reference_optimum(problem, start)  # over the grid's moves, without the proof between samples
+        tie = cost.tie_break_bound()  # the searches' movement tie-break: at most this above the optimum
         if rounds == [1]:  # the unconstrained optimum was proved: it is the optimum
-            assert c_opt == pytest.approx(ref, rel=1e-9, abs=1e-9)
+            assert ref - 1e-9 * max(1.0, abs(ref)) <= c_opt <= ref + tie + 1e-9 * max(1.0, abs(ref))
         else:  # moves proved invalid were forbidden: the optimum over the rest costs no less
             assert c_opt >= ref - 1e-9 * max(1.0, abs(ref))
         if bfp.status == "ok":
             c_bfp = _cost(space, cost, bfp)
-            assert c_opt <= c_bfp + 1e-9 * max(1.0, abs(c_bfp))
+            assert c_opt <= c_bfp + tie + 1e-9 * max(1.0, abs(c_bfp))
     else:
         assert opt.failure is not None and opt.failure.time_index >= 1 or len(opt.phi) == 0
 
@@ -179,11 +180,17 @@ def test_optimal_plans_validate_and_never_cost_more(sid):
         assert opt.status == "ok"
         rep = validate_plan(scene, opt)
         assert rep.ok, rep.summary()
-        # smoothing never raises the cost: the smoothed optimal plan is at most the raw optimum
-        raw = plan_tour(scene, weights=w, planner="optimal", params=replace(Params(), smoothing=False))
-        assert opt.stats.cost <= raw.stats.cost + 1e-9 * max(1.0, raw.stats.cost)
-        bfp_raw = plan_tour(scene, weights=w, planner="bfp", params=replace(Params(), smoothing=False))
-        assert raw.stats.cost <= bfp_raw.stats.cost + 1e-9 * max(1.0, bfp_raw.stats.cost)
+        # the path smoothing never raises the cost (beyond the searches' tie-break): the
+        # shortcut optimal path costs at most the raw optimum (the motion smoothing, which
+        # trades cost for bounded acceleration, is off in both)
+        tie = CostModel(w, opt.params, opt.n).tie_break_bound()
+        shortcut = plan_tour(scene, weights=w, planner="optimal", params=replace(Params(), smooth_motion=False))
+        raw = plan_tour(scene, weights=w, planner="optimal",
+                        params=replace(Params(), smoothing=False, smooth_motion=False))
+        assert shortcut.stats.cost <= raw.stats.cost + tie + 1e-9 * max(1.0, raw.stats.cost)
+        bfp_raw = plan_tour(scene, weights=w, planner="bfp", params=replace(Params(), smoothing=False,
+                                                                            smooth_motion=False))
+        assert raw.stats.cost <= bfp_raw.stats.cost + tie + 1e-9 * max(1.0, bfp_raw.stats.cost)
 
 
 @SETTINGS

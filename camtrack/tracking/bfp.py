@@ -20,7 +20,12 @@ inside each, and FIRST takes the cheapest configuration of the deepest non-empty
 Under it the time term ``w_time * f1`` is constant within a bucket and so cannot change the
 order: the search dives toward the last slice and backs up only when stuck, which is what
 makes it fast. ``queue="single"`` orders one heap on the full eq. (1) cost instead, so the
-time weight trades depth against the viewing terms, at the price of more expansions. Heap entries carry a tie-breaking counter so equal costs pop in insertion order.
+time weight trades depth against the viewing terms, at the price of more expansions. Heap
+entries carry a tie-breaking counter so equal costs pop in insertion order. The costs
+include the cost model's movement tie-break
+(:meth:`camtrack.tracking.cost.CostModel.search_pack`), so that under a weighting that
+leaves phi or l free the cheaper of two equal-cost configurations is the one the camera
+reaches with less movement.
 
 The loop itself runs compiled (:func:`camtrack.kernels.bfp.bfp_kernel`) over a persistent OPEN
 heap; it hands back to Python to decide configurations at a decision boundary exactly
@@ -161,7 +166,7 @@ def _run(problem: TrackingProblem, heap, two_level: bool, state: SearchState, ou
          ) -> tuple[int, int, str | None]:
     """Drive the compiled loop in chunks: (kernel status, goal node, why it was stopped or None)."""
     space, checker = problem.space, problem.validity
-    args = (problem.track, problem.limits, problem.costs, problem.motion_grid, problem.view_grid, problem.view_all,
+    args = (problem.track, problem.limits, problem.search_costs, problem.motion_grid, problem.view_grid, problem.view_all,
             state, out)
     while True:
         reason = stop.reason()

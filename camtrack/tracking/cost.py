@@ -9,6 +9,16 @@
 
 A plan's reported cost is the sum over samples 1..N-1 of the last three terms, the figure
 any two planners are compared on.
+
+The searches minimise that cost plus a tie-break: a movement weight of
+:data:`TIE_BREAK` times the largest viewing weight (:meth:`CostModel.search_pack`). Under a
+weighting that leaves a coordinate free (the paper's (b) ignores the direction, (c) the
+distance), many paths cost exactly the same, and without it the search picks among them
+by the order of its moves: a camera that jitters between equal-cost directions, which no
+smoothing can prove away in a small room. With it, of equal-cost paths the one that moves
+the camera least wins, and a plan's cost exceeds the minimum by at most
+:meth:`CostModel.tie_break_bound` (``TIE_BREAK * max weight * (N - 1)``, f4 being at most 1
+on a legal step).
 """
 
 from __future__ import annotations
@@ -20,7 +30,10 @@ import numpy as np
 from camtrack.kernels.packs import Costs
 from camtrack.params import Params, Weights
 
-__all__ = ["CostModel"]
+__all__ = ["TIE_BREAK", "CostModel"]
+
+#: The searches' movement weight, as a fraction of the largest viewing weight.
+TIE_BREAK = 1e-6
 
 
 @dataclass(frozen=True)
@@ -65,6 +78,22 @@ class CostModel:
         return Costs(float(w.time), float(w.direction), float(w.distance), float(w.movement), float(self.f2_scale),
                      float(self.f3_scale), float(self.f4_scale), float(p.phi0), float(p.l0))
 
+    @property
+    def tie_movement(self) -> float:
+        """The searches' extra movement weight: :data:`TIE_BREAK` times the largest of the
+        direction, distance and movement weights."""
+        w = self.weights
+        return TIE_BREAK * max(float(w.direction), float(w.distance), float(w.movement))
+
+    def tie_break_bound(self) -> float:
+        """How much more than the minimum a search's path may cost because of the tie-break:
+        ``tie_movement * (N - 1)``."""
+        return self.tie_movement * max(self.n_steps - 1, 0)
+
+    def search_pack(self) -> Costs:
+        """:meth:`pack` with the tie-break's movement weight added: what the searches minimise."""
+        return self.pack()._replace(w_mov=float(self.weights.movement) + self.tie_movement)
+
     def f1(self, k: np.ndarray | int) -> np.ndarray:
         n = self.n_steps - 1
         return (n - np.asarray(k, dtype=float)) / n if n > 0 else np.zeros_like(np.asarray(k, dtype=float))
@@ -82,6 +111,11 @@ class CostModel:
         """``w2*f2 + w3*f3 + w4*f4`` of samples: the per-sample part of a plan's cost."""
         w = self.weights
         return w.direction * self.f2(phi) + w.distance * self.f3(l) + w.movement * self.f4(displacement)
+
+    def search_step_cost(self, phi: np.ndarray, l: np.ndarray, displacement: np.ndarray) -> np.ndarray:
+        """:meth:`step_cost` with the tie-break's movement term: what the searches and the
+        path smoothing compare (as :meth:`search_pack` does in compiled code)."""
+        return self.step_cost(phi, l, displacement) + self.tie_movement * self.f4(displacement)
 
     def node_cost(self, k: np.ndarray | int, phi: np.ndarray, l: np.ndarray, displacement: np.ndarray) -> np.ndarray:
         """Eq. (1): ``w1*f1 + w2*f2 + w3*f3 + w4*f4``."""

@@ -21,6 +21,10 @@ minimises the spec's plan cost
 (:meth:`camtrack.tracking.cost.CostModel.step_cost`) over all feasible paths from the start to any
 node of the last slice. The time term ``w_time * f1`` of eq. (1) only steers BFP's
 search order; it is the same for every complete path and plays no part here.
+Like BFP, the DP adds the cost model's movement tie-break to ``w_movement``
+(:meth:`camtrack.tracking.cost.CostModel.search_pack`): of equal-cost paths the one
+that moves the camera least wins, and the path's ``J`` is within
+:meth:`~camtrack.tracking.cost.CostModel.tie_break_bound` of the minimum.
 
 The dynamic programme
 ---------------------
@@ -133,7 +137,7 @@ def optimal_search(
     counts = np.array([0, 1], dtype=np.int64)  # reachable nodes processed, transitions evaluated
     k_done = 0  # last slice whose cost-to-come is known
     fb = no_forbidden() if forbidden is None else forbidden
-    args = (problem.track, problem.limits, problem.costs, start is not None, sx, sy, back, counts, fb)
+    args = (problem.track, problem.limits, problem.search_costs, start is not None, sx, sy, back, counts, fb)
     stop = Termination.of(deadline)
     for k0 in range(1, n_t, block):
         reason = stop.reason()

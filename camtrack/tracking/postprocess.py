@@ -2,7 +2,8 @@
 
 1. :func:`smooth_path` replaces stretches of the path with straight segments in
    (t, phi, l) wherever every sample on the segment stays legal (speed included) and the
-   accumulated cost drops. It is a separate step that keeps the path valid: the changed
+   accumulated cost drops (the searches' cost, tie-break included:
+   :meth:`camtrack.tracking.cost.CostModel.search_step_cost`). It is a separate step that keeps the path valid: the changed
    steps are proved between samples (:func:`camtrack.tracking.proof.revert_unproved`) and
    a stretch whose steps are not goes back to the proved path.
 2. :func:`view_angles` unlocks the view angle, locked during the search: the camera does
@@ -35,7 +36,8 @@ def smooth_path(problem: TrackingProblem, phi: np.ndarray, l: np.ndarray, *,
     From each anchor ``a`` the segment to ``b = a + 2, a + 4, a + 8, ...`` (up to
     ``max_window``) is tried while it stays legal and cheaper; the longest success
     replaces samples ``a+1 .. b-1`` and the anchor moves to ``b``. Endpoints never move,
-    so the cost outside the segment is unchanged and the total never rises. Each attempt
+    so the cost outside the segment is unchanged and the total never rises (the plan cost
+    by at most :meth:`~camtrack.tracking.cost.CostModel.tie_break_bound`). Each attempt
     runs compiled (:func:`camtrack.kernels.smooth.segment_try`); one that meets a sample
     at a decision boundary is redone exactly with shapely. At the end every changed step
     is proved between samples; a replaced stretch with a step that is not goes back to
@@ -68,8 +70,8 @@ def _smooth(problem: TrackingProblem, phi: np.ndarray, l: np.ndarray, max_window
     cam = np.ascontiguousarray(problem.space.camera_xy(np.arange(n), phi, l))
     out = np.empty((4, max_window))
     best = np.empty((4, max_window))
-    args = (problem.track, problem.limits, problem.costs, problem.motion_grid, problem.view_grid, problem.view_all,
-            max_window, out, best)
+    args = (problem.track, problem.limits, problem.search_costs, problem.motion_grid, problem.view_grid,
+            problem.view_all, max_window, out, best)
     replaced = 0
     a = 0
     while True:
@@ -109,8 +111,8 @@ def _anchor(problem: TrackingProblem, a: int, phi: np.ndarray, l: np.ndarray, ca
 def _attempt(problem: TrackingProblem, a: int, b: int, phi: np.ndarray, l: np.ndarray, cam: np.ndarray,
              out: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """(phi, l, cam) of the new samples a+1 .. b-1 when the segment a..b is legal and cheaper, else None."""
-    status = segment_try(a, b, phi, l, cam, problem.track, problem.limits, problem.costs, problem.motion_grid,
-                         problem.view_grid, problem.view_all, out)
+    status = segment_try(a, b, phi, l, cam, problem.track, problem.limits, problem.search_costs,
+                         problem.motion_grid, problem.view_grid, problem.view_all, out)
     problem.validity.counts.evaluated += b - a - 1
     if status == SMOOTH_UNDECIDED:  # a sample too close to a boundary for the kernels
         return _attempt_exact(problem, a, b, phi, l, cam)
@@ -136,8 +138,8 @@ def _attempt_exact(problem: TrackingProblem, a: int, b: int, phi: np.ndarray, l:
     if not np.all(motion.ok(ndisp)):
         return None
     odisp = motion.displacement(cam[a:b], cam[a + 1 : b + 1])
-    old = float(np.sum(cost.step_cost(phi[a + 1 : b + 1], l[a + 1 : b + 1], odisp)))
-    new = float(np.sum(cost.step_cost(np.append(nphi, phi[b]), np.append(nl, l[b]), ndisp)))
+    old = float(np.sum(cost.search_step_cost(phi[a + 1 : b + 1], l[a + 1 : b + 1], odisp)))
+    new = float(np.sum(cost.search_step_cost(np.append(nphi, phi[b]), np.append(nl, l[b]), ndisp)))
     if not new < old - 1e-12 * max(1.0, abs(old)):
         return None
     return nphi, nl, ncam

@@ -49,6 +49,9 @@ class TrackingProblem:
         Trajectory and grid for the kernels.
     costs : Costs
         Eq. (1)'s weights and scales for the kernels.
+    search_costs : Costs
+        ``costs`` with the searches' tie-break (:meth:`CostModel.search_pack`): what BFP and
+        the DP minimise.
     view_all : ndarray of int64
         Every view-blocking edge's index (the kernels narrow it per expansion).
     """
@@ -60,6 +63,7 @@ class TrackingProblem:
     cost: CostModel
     track: Track
     costs: Costs
+    search_costs: Costs
     view_all: np.ndarray
 
     @classmethod
@@ -85,7 +89,8 @@ class TrackingProblem:
         validity = TableChecker(scene, space) if legality == "table" else ExactChecker(scene, space)
         cost = CostModel(weights, params, space.n_t)
         view_all = np.arange(len(validity.view_grid.edges), dtype=np.int64)
-        return cls(scene, space, validity, MotionChecker(space), cost, space.track(), cost.pack(), view_all)
+        return cls(scene, space, validity, MotionChecker(space), cost, space.track(), cost.pack(), cost.search_pack(),
+                   view_all)
 
     @property
     def params(self) -> Params:
