@@ -271,13 +271,16 @@ class SliceLegality:
             # tapered pass (per view distance j and sample m), see the module docstring:
             # clear iff F > sqrt(delta^2/4 + w_m^2) + hd + TOL at every covering sample;
             # blocked iff F < r_in,m - hd - TOL at some axis sample.
+            # A view distance of 0 (l_min = 0) divides 0 by 0: its entries are NaN, which no
+            # comparison passes, so its nodes go to the exact test.
             h, d2 = self._half, self.delta / 2
             lc = lg[:, None]
-            w = h * np.clip(1 - np.maximum(0.0, s[None, :] - d2) / lc, 0.0, 1.0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                w = h * np.clip(1 - np.maximum(0.0, s[None, :] - d2) / lc, 0.0, 1.0)
+                r_in = np.minimum(s[None, :], np.maximum(0.0, 1 - s[None, :] / lc) * lc * h / np.sqrt(lc * lc + h * h))
             need = np.sqrt(d2 * d2 + w * w) + hd + TOL
             cover = np.arange(n_samples)[None, :] <= self._m_cover[:, None]
             self._need_tab = np.where(cover, need, -np.inf)
-            r_in = np.minimum(s[None, :], np.maximum(0.0, 1 - s[None, :] / lc) * lc * h / np.sqrt(lc * lc + h * h))
             axis = np.arange(n_samples)[None, :] <= self._m_axis[:, None]
             self._rin_tab = np.where(axis, r_in - hd - TOL, -np.inf)
         phi_f, l_f = space.slice_configs()
