@@ -56,11 +56,20 @@ def dp_slice(k, c_prev, codes, tr, lim, c, from_start, sx, sy, c_new, back_row, 
     n_trans = 0
     lo, hi = slice_span(fb, kp, n)
     gx0, gy0 = tr.txy[kp, 0], tr.txy[kp, 1]
+    gx1, gy1 = tr.txy[k, 0], tr.txy[k, 1]
+    # the bearings' cosines and sines once per direction (camera_xy's arithmetic, the same doubles)
+    cb0, sb0 = np.empty(n_phi), np.empty(n_phi)
+    cb1, sb1 = np.empty(n_phi), np.empty(n_phi)
+    for i in range(n_phi):
+        b0 = tr.theta[kp] + math.pi + tr.phi[i]
+        b1 = tr.theta[k] + math.pi + tr.phi[i]
+        cb0[i], sb0[i] = math.cos(b0), math.sin(b0)
+        cb1[i], sb1[i] = math.cos(b1), math.sin(b1)
     for i in range(n_phi):
         for j in range(n_l):
             s = i * n_l + j
             if c_prev[s] < np.inf:  # only reachable sources are read below
-                px[s], py[s] = camera_xy(tr.txy[kp, 0], tr.txy[kp, 1], tr.theta[kp], tr.phi[i], tr.l[j])
+                px[s], py[s] = gx0 + tr.l[j] * cb0[i], gy0 + tr.l[j] * sb0[i]
                 n_reach += 1
                 for di in range(-1, 2):
                     for dj in range(-1, 2):
@@ -73,7 +82,7 @@ def dp_slice(k, c_prev, codes, tr, lim, c, from_start, sx, sy, c_new, back_row, 
             back_row[t] = 0
             if codes[t] != LEGAL:
                 continue
-            cx, cy = camera_xy(tr.txy[k, 0], tr.txy[k, 1], tr.theta[k], tr.phi[i], tr.l[j])
+            cx, cy = gx1 + tr.l[j] * cb1[i], gy1 + tr.l[j] * sb1[i]
             base = view_cost(c, tr.phi[i], tr.l[j])
             best = np.inf
             bm = 0
@@ -90,14 +99,13 @@ def dp_slice(k, c_prev, codes, tr, lim, c, from_start, sx, sy, c_new, back_row, 
                             else:
                                 ox, oy = px[s], py[s]
                             disp = math.sqrt((cx - ox) ** 2 + (cy - oy) ** 2)
-                            ok = disp <= lim.max_step and not distance_dips(
-                                lim.l_min, gx0, gy0, ox, oy, tr.txy[k, 0], tr.txy[k, 1], cx, cy)
-                            if ok and lo < hi:
+                            cost = cp + (base + move_cost(c, disp))
+                            # the step's checks only for a move that would win: same minimum,
+                            # same first minimising move
+                            if cost < best and disp <= lim.max_step and not distance_dips(
+                                    lim.l_min, gx0, gy0, ox, oy, gx1, gy1, cx, cy):
                                 key = step_key(kp, n if from_start else s, m, n)
-                                ok = forbidden_code(fb, lo, hi, key) == 0
-                            if ok:
-                                cost = cp + (base + move_cost(c, disp))
-                                if cost < best:
+                                if lo >= hi or forbidden_code(fb, lo, hi, key) == 0:
                                     best = cost
                                     bm = m
                     m += 1

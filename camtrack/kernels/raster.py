@@ -142,7 +142,6 @@ def ray_pass(tx, ty, bear, s, field, grid, thr, m_cover, m_axis, need, rin, ok, 
     M = len(s)
     open_ = np.zeros((P, n_l), dtype=np.bool_)
     f = np.empty(M)
-    verdict = np.empty(n_l, dtype=np.int64)
     for p in range(P):
         anyok = False
         for j in range(n_l):
@@ -164,27 +163,36 @@ def ray_pass(tx, ty, bear, s, field, grid, thr, m_cover, m_axis, need, rin, ok, 
                 first_nc = m
             if first_deep == M and v < thr_deep:
                 first_deep = m
-        # the raster's verdicts on the cones still to decide
-        lo_block, hi_clear = n_l, -1
-        for j in range(n_l):
-            if not ok[p, j]:
-                verdict[j] = _OPEN
-                continue
-            v = _verdict(f, first_nc, first_deep, m_cover[j], m_axis[j], need[j], rin[j])
-            verdict[j] = v
-            if v == _BLOCKED and j < lo_block:
-                lo_block = j
-            if v == _CLEAR:
-                hi_clear = j
-        # monotone in l: a cone contains the cones of nearer apexes on its axis (same base)
-        for j in range(n_l):
-            if not ok[p, j]:
-                continue
-            v = verdict[j]
-            if v == _BLOCKED or (v == _OPEN and j > lo_block):
-                out[p, j] = OCCLUSION
-            elif v == _OPEN and j >= hi_clear:
-                open_[p, j] = True
+        # The raster's verdicts are monotone in the view distance: CLEAR on a prefix of the
+        # column, BLOCKED on a suffix (a farther cone covers more samples and needs more
+        # clearance, its axis is longer and its inscribed discs larger). Two bisections find
+        # the last CLEAR and the first BLOCKED distance with a few verdicts each.
+        top = n_l - 1  # the whole column first: often clear
+        if _verdict(f, first_nc, first_deep, m_cover[top], m_axis[top], need[top], rin[top]) == _CLEAR:
+            a, b = top, n_l
+        else:
+            a, b = -1, top  # verdict(a) is CLEAR (or a = -1), verdict(b) is not
+        while b - a > 1:
+            mid = (a + b) // 2
+            if _verdict(f, first_nc, first_deep, m_cover[mid], m_axis[mid], need[mid], rin[mid]) == _CLEAR:
+                a = mid
+            else:
+                b = mid
+        hi_clear = a
+        a, b = hi_clear, n_l  # verdict(b) is BLOCKED (or b = n_l), verdict(a) is not (or a = hi_clear)
+        while b - a > 1:
+            mid = (a + b) // 2
+            if _verdict(f, first_nc, first_deep, m_cover[mid], m_axis[mid], need[mid], rin[mid]) == _BLOCKED:
+                b = mid
+            else:
+                a = mid
+        lo_block = b
+        for j in range(hi_clear + 1, n_l):
+            if ok[p, j]:
+                if j >= lo_block:
+                    out[p, j] = OCCLUSION
+                else:
+                    open_[p, j] = True
     return open_
 
 
