@@ -27,8 +27,8 @@ import shapely
 from camtrack.kernels.packs import camera_xy
 
 __all__ = ["AMBIGUOUS", "BOUNDS", "COLLISION", "DELTA", "LEGAL", "N_REASONS", "OCCLUSION", "REASON_NAMES", "SPEED",
-           "EdgeGrid", "classify", "classify_one", "cone_code", "clear_grid", "edges_in_box", "min_dist", "near_cells",
-           "orient", "point_segment", "segment_segment"]
+           "EdgeGrid", "classify", "classify_one", "clear_grid", "collision_codes", "cone_code", "edges_in_box",
+           "min_dist", "near_cells", "orient", "point_segment", "segment_segment"]
 
 #: Reason codes, in the order the checks run: the first failing check names a rejection.
 LEGAL, BOUNDS, COLLISION, OCCLUSION, SPEED = 0, 1, 2, 3, 4
@@ -317,6 +317,36 @@ def cone_code(cx, cy, tx, ty, width, v, v_local, n_local, tri_x, tri_y):
     return _occlusion(cx, cy, tx, ty, width, v, v_local, n_local, tri_x, tri_y)
 
 
+@nb.njit(cache=True, inline="always")
+def _collision(cx, cy, radius, m):
+    """COLLISION, LEGAL or AMBIGUOUS: the camera disc against the motion-blocking edges
+    (distance against the radius, and containment)."""
+    if len(m.edges):
+        d = min_dist(cx, cy, radius + 2 * DELTA, m)
+        if d < radius - DELTA:
+            return COLLISION
+        if d <= radius + DELTA:
+            return AMBIGUOUS
+        ins = _inside(cx, cy, m)
+        if ins < 0:
+            return AMBIGUOUS
+        if ins == 1:
+            return COLLISION
+    return LEGAL
+
+
+@nb.njit(cache=True, nogil=True)
+def collision_codes(cx, cy, radius, m):
+    """COLLISION, LEGAL or AMBIGUOUS (n,) uint8 of cameras at (cx, cy) (n,) in bounds: the
+    collision test of :func:`classify_one` alone, for cameras whose occlusion is decided
+    elsewhere."""
+    n = len(cx)
+    out = np.empty(n, np.uint8)
+    for a in range(n):
+        out[a] = _collision(cx[a], cy[a], radius, m)
+    return out
+
+
 @nb.njit(cache=True)
 def classify_one(cx, cy, tx, ty, inr, lim, m, v, v_local, n_local, tri_x, tri_y):
     """Reason code of one camera at (cx, cy) looking at the target (tx, ty).
@@ -333,18 +363,9 @@ def classify_one(cx, cy, tx, ty, inr, lim, m, v, v_local, n_local, tri_x, tri_y)
         return BOUNDS
     if slack <= DELTA:
         return AMBIGUOUS
-    # collision: distance to motion-blocking edges against the radius, and containment
-    if len(m.edges):
-        d = min_dist(cx, cy, radius + 2 * DELTA, m)
-        if d < radius - DELTA:
-            return COLLISION
-        if d <= radius + DELTA:
-            return AMBIGUOUS
-        ins = _inside(cx, cy, m)
-        if ins < 0:
-            return AMBIGUOUS
-        if ins == 1:
-            return COLLISION
+    code = _collision(cx, cy, radius, m)
+    if code != LEGAL:
+        return code
     if len(v.edges):
         return _occlusion(cx, cy, tx, ty, lim.width, v, v_local, n_local, tri_x, tri_y)
     return LEGAL

@@ -55,6 +55,7 @@ import numpy as np
 import shapely
 
 from camtrack.geometry import EPS, camera_positions, discs_inside
+from camtrack.kernels.edges import AMBIGUOUS, COLLISION, collision_codes
 from camtrack.kernels.packs import Limits
 from camtrack.kernels.raster import bisect_cones, distance_field, ray_pass
 from camtrack.scene import Scene
@@ -347,10 +348,19 @@ class SliceLegality:
             out[hit] = Reason.COLLISION
             ok &= ~hit
             if amb.any():
+                # the compiled collision test alone (occlusion is decided below), shapely for
+                # the cameras it leaves within DELTA of the radius
                 bi, bj = np.nonzero(amb)
                 self.exact_tests += len(bi)
-                codes = self._exact.codes_many(ks[bi], phi_p[bi], sp.l[bj])
-                hit = codes == Reason.COLLISION
+                ex = self._exact
+                hit = collision_codes(cam[bi, bj, 0], cam[bi, bj, 1], ex.limits.radius, ex.motion_grid)
+                unsure = np.nonzero(hit == AMBIGUOUS)[0]
+                hit = hit == COLLISION
+                ex.counts.evaluated += len(bi)
+                if len(unsure):
+                    ex.counts.ambiguous += len(unsure)
+                    hit[unsure] = ex.compute(ks[bi[unsure]], phi_p[bi[unsure]], sp.l[bj[unsure]]) == Reason.COLLISION
+                    ex.counts.evaluated -= len(unsure)
                 out[bi[hit], bj[hit]] = Reason.COLLISION
                 ok[bi[hit], bj[hit]] = False
         if self._vr is not None and ok.any():

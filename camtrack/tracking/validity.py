@@ -224,22 +224,6 @@ class ExactChecker:
         self.counts.evaluated += n
         return codes
 
-    def codes_many(self, k: np.ndarray, phi: np.ndarray, l: np.ndarray, *, span: int = 16) -> np.ndarray:
-        """:meth:`codes` for configurations spread over many slices, one kernel call per run
-        of ``span`` slices (each call tests its cones against the view edges near that run's
-        targets, so the calls stay few and the edge lists short)."""
-        k = np.asarray(k, dtype=np.int64)
-        out = np.zeros(len(k), dtype=np.uint8)
-        if len(k) == 0:
-            return out
-        order = np.argsort(k, kind="stable")
-        ks = k[order]
-        cuts = np.flatnonzero(np.diff(ks // span)) + 1
-        for grp in np.split(order, cuts):
-            kk = k[grp]
-            out[grp] = self.codes(int(kk[0]) if kk[0] == kk[-1] else kk, phi[grp], l[grp])
-        return out
-
     def slice_table(self, k: int) -> np.ndarray:
         """Codes of every node of slice ``k``, shape (n_phi * n_l,), computed now."""
         phi, l = self.space.slice_configs()
