@@ -17,6 +17,7 @@ import httpx
 import pytest
 import websockets
 
+from app.viewer.auth import ViewerTokens
 from tests._servers import Server, free_port
 from tests.test_viewer import Client, connect
 
@@ -102,3 +103,22 @@ async def _admitted(port: int, token: str, plan_id: str) -> bool:
         await c.wait(lambda m: m.get("name") == "/plan/guide_path", 60, "the session's plan")
         await c.wait(lambda m: (m.get("props") or {}).get("label") == "Replan from here", 60, "the session's panel")
         return True
+
+
+def test_a_session_reconnects_with_its_expired_token_but_no_one_else_does() -> None:
+    """viser's client reconnects with the URL it first used: a session that connected with a
+    valid token may come back with it after it expired (for ``reconnect_s`` after its last
+    connection); a token never used, another session's, a forged one may not."""
+    now = [1_000_000.0]
+    tokens = ViewerTokens(ttl_s=600, reconnect_s=3600, clock=lambda: now[0])
+    unused = tokens.issue("tab")
+    now[0] += 601
+    assert not tokens.check(unused, "tab")  # expired before it was ever used
+    token = tokens.issue("tab")
+    assert tokens.check(token, "tab")
+    now[0] += 3000
+    assert tokens.check(token, "tab")  # expired, but the session connected 3000 s ago
+    assert not tokens.check(token, "tab-2")
+    assert not tokens.check(token.split(".", 1)[0] + "." + "0" * 32, "tab")
+    now[0] += 3601
+    assert not tokens.check(token, "tab")  # too long since its last connection
