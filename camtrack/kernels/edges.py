@@ -28,7 +28,8 @@ from camtrack.kernels.packs import camera_xy
 
 __all__ = ["AMBIGUOUS", "BOUNDS", "COLLISION", "DELTA", "LEGAL", "N_REASONS", "OCCLUSION", "REASON_NAMES", "SPEED",
            "EdgeGrid", "classify", "classify_one", "clear_grid", "collision_codes", "cone_code", "edges_in_box",
-           "min_dist", "near_cells", "orient", "point_segment", "segment_segment"]
+           "min_dist", "near_boundary", "near_cells", "orient", "point_segment", "point_segment_distance",
+           "segment_segment"]
 
 #: Reason codes, in the order the checks run: the first failing check names a rejection.
 LEGAL, BOUNDS, COLLISION, OCCLUSION, SPEED = 0, 1, 2, 3, 4
@@ -109,8 +110,8 @@ class EdgeGrid(NamedTuple):
         inside = shapely.contains_xy(geometry, px, py).astype(np.int8)
         crossed = np.nonzero(np.diff(start) > 0)[0]
         if len(crossed):
-            d = shapely.distance(shapely.boundary(geometry), shapely.points(px[crossed], py[crossed]))
-            inside[crossed[d < 1e3 * DELTA]] = -1
+            near = near_boundary(px[crossed], py[crossed], crossed, start, items, edges, 1e3 * DELTA)
+            inside[crossed[near]] = -1
         return cls(edges, bb, start, items, inside, float(x0), float(y0), float(cell), int(nx), int(ny))
 
     def near(self, x: float, y: float, radius: float) -> np.ndarray:
@@ -152,6 +153,41 @@ def point_segment(px, py, ax, ay, bx, by):
         t = 0.0
     qx, qy = ax + t * dx - px, ay + t * dy - py
     return math.sqrt(qx * qx + qy * qy)
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def point_segment_distance(px, py, ax, ay, bx, by):
+    """Distance from (px, py) to the segment (ax, ay)-(bx, by): GEOS's
+    ``Distance::pointToSegment``, operation for operation, so the same double as
+    ``shapely.distance`` gives for a point and a two-point line."""
+    if ax == bx and ay == by:
+        return math.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
+    len2 = (bx - ax) * (bx - ax) + (by - ay) * (by - ay)
+    r = ((px - ax) * (bx - ax) + (py - ay) * (by - ay)) / len2
+    if r <= 0.0:
+        return math.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
+    if r >= 1.0:
+        return math.sqrt((px - bx) * (px - bx) + (py - by) * (py - by))
+    s = ((ay - py) * (bx - ax) - (ax - px) * (by - ay)) / len2
+    return abs(s) * math.sqrt(len2)
+
+
+@nb.njit(cache=True)
+def near_boundary(px, py, cells, start, items, edges, tol):
+    """Whether each cell centre (px[a], py[a]) (n,) is nearer than ``tol`` to an edge bucketed
+    in its cell ``cells[a]``: to the region's boundary, for ``tol`` far below the cell's size
+    (an edge that near the centre crosses the cell). The distance is GEOS's
+    (:func:`point_segment_distance`), so the answers are ``shapely.distance``'s."""
+    n = len(px)
+    out = np.zeros(n, np.bool_)
+    for a in range(n):
+        c = cells[a]
+        for k in range(start[c], start[c + 1]):
+            e = items[k]
+            if point_segment_distance(px[a], py[a], edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]) < tol:
+                out[a] = True
+                break
+    return out
 
 
 @nb.njit(cache=True, inline="always")

@@ -15,29 +15,12 @@ import math
 import numba as nb
 import numpy as np
 
-from camtrack.kernels.edges import LEGAL, OCCLUSION, cone_code
+from camtrack.kernels.edges import LEGAL, OCCLUSION, cone_code, point_segment_distance
 from camtrack.kernels.packs import camera_xy
 
-__all__ = ["bisect_cones", "distance_field", "point_segment_distance", "ray_pass"]
+__all__ = ["bisect_cones", "distance_field", "ray_pass"]
 
 _CLEAR, _BLOCKED, _OPEN = 0, 1, 2
-
-
-@nb.njit(cache=True, nogil=True, inline="always")
-def point_segment_distance(px, py, ax, ay, bx, by):
-    """Distance from (px, py) to the segment (ax, ay)-(bx, by): GEOS's
-    ``Distance::pointToSegment``, operation for operation, so the same double as
-    ``shapely.distance`` gives for a point and a two-point line."""
-    if ax == bx and ay == by:
-        return math.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
-    len2 = (bx - ax) * (bx - ax) + (by - ay) * (by - ay)
-    r = ((px - ax) * (bx - ax) + (py - ay) * (by - ay)) / len2
-    if r <= 0.0:
-        return math.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
-    if r >= 1.0:
-        return math.sqrt((px - bx) * (px - bx) + (py - by) * (py - by))
-    s = ((ay - py) * (bx - ax) - (ax - px) * (by - ay)) / len2
-    return abs(s) * math.sqrt(len2)
 
 
 @nb.njit(cache=True, nogil=True)
