@@ -22,9 +22,10 @@ with a smooth trajectory of bounded acceleration that is legal at every instant:
 3. **Prove.** The candidate is checked exactly, at every instant of every interval with a
    moved end (:func:`camera_interval_failures`: the checks of
    :func:`camtrack.validate.interval_violations` that concern the camera, with the
-   heading on the guide; an interval is re-checked only when one of its ends moved). An interval that fails and has a moved end
-   lowers the caps of its samples and their neighbours by one level; this repeats (at most
-   :data:`PASSES` times). Whatever still fails after that falls back to the search's own
+   heading on the guide; an interval is re-checked only when one of its ends moved). An
+   interval that fails and has a moved end lowers the caps of its samples and of their
+   neighbours within half the width of its level's filter by one level; this repeats (at
+   most :data:`PASSES` times). Whatever still fails after that falls back to the search's own
    samples there (``w = 0`` at both ends), checked again until no moved interval fails.
 
 So nothing this stage changes is ever illegal: an interval it ships is either proved or
@@ -289,7 +290,6 @@ def smooth_motion(scene: Scene, t: np.ndarray, target: np.ndarray, phi: np.ndarr
     prover = _Prover(scene, t, target, params)
     cap = np.ones(n)
     cap[0] = 0.0
-    spread = max(1, int(round(0.5 * sigma_s / dt)))
     passes = 0
     for passes in range(1, PASSES + 1):
         w = _weights(cap, reach)
@@ -299,6 +299,9 @@ def smooth_motion(scene: Scene, t: np.ndarray, target: np.ndarray, phi: np.ndarr
             return SmoothMotion(xy, nphi, nl, w, sigma_s, passes)
         hit = np.zeros(n, dtype=bool)
         for k in bad.tolist():
+            # the neighbours within half the width of the filter at this level: a narrower
+            # filter moved fewer samples, so fewer are lowered with it
+            spread = max(1, int(round(0.5 * sigma_s * max(cap[k], cap[k + 1]) / dt)))
             hit[max(0, k - spread): min(n, k + 2 + spread)] = True
         cap[hit] = np.maximum(cap[hit] - step, 0.0)
     # fallback: the search's samples at both ends of every interval still failing
