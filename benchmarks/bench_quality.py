@@ -1,9 +1,9 @@
 """``make bench``: the quality table of issue 11, per bundled scene and weighting.
 
 For every bundled scene (``scenes/*.json``) and each of the paper's three weightings
-((b) distance, (c) direction, (d) movement = 100, time = 1000), the default planner plans
-the scene's tour twice: in the default configuration (motion smoothing, centred framing)
-and in the paper's (``smooth_motion=False, framing="lazy"``). Per plan: status, cost,
+((b) distance, (c) direction, (d) movement = 100, time = 1000), the scene's tour is planned
+twice: in the default configuration (the default planner, motion smoothing, centred
+framing) and in the paper's (BFP, ``smooth_motion=False, framing="lazy"``). Per plan: status, cost,
 planning time, continuous-time violations (``validate_plan(..., continuous=True)`` against
 the plan's limits), velocity reversals per 100 samples (target <= 1), 95th-percentile
 acceleration (target <= 0.25 v_max per second), share of samples with the guide in the
@@ -34,7 +34,7 @@ import numpy as np
 from camtrack.bundled import bundled_scene, bundled_scenes
 from camtrack.defaults import scene_defaults
 from camtrack.params import Params, Weights
-from camtrack.planner import plan_tour
+from camtrack.planner import DEFAULT_PLANNER, plan_tour
 from camtrack.scene import Scene
 from camtrack.validate import validate_plan
 
@@ -45,6 +45,8 @@ CASES = {"b-distance": Weights(time=1000, distance=100, direction=0, movement=0)
          "c-direction": Weights(time=1000, distance=0, direction=100, movement=0),
          "d-movement": Weights(time=1000, distance=0, direction=0, movement=100)}
 CONFIGS = {"default": {}, "paper": {"smooth_motion": False, "framing": "lazy"}}
+#: The planner of each configuration (None: the default planner).
+PLANNER = {"default": None, "paper": "bfp"}
 
 
 def log(msg: str) -> None:
@@ -60,7 +62,7 @@ def base_params(scene: Scene) -> tuple[Params, str]:
 def row(scene: Scene, case: str, config: str, params: Params, source: str) -> dict:
     p = replace(params, **CONFIGS[config])
     t0 = time.perf_counter()
-    plan = plan_tour(scene, weights=CASES[case], params=p)
+    plan = plan_tour(scene, weights=CASES[case], params=p, planner=PLANNER[config] or DEFAULT_PLANNER)
     ms = (time.perf_counter() - t0) * 1e3
     report = validate_plan(scene, plan, continuous=True)
     s = plan.stats
@@ -163,7 +165,8 @@ def main(argv: list[str]) -> int:
         params, _ = base_params(scene)
         for config, title in (("paper", "paper configuration (lazy view angle, grid path)"),
                               ("default", "default (smoothed motion, centred framing)")):
-            plan = plan_tour(scene, weights=CASES["b-distance"], params=replace(params, **CONFIGS[config]))
+            plan = plan_tour(scene, weights=CASES["b-distance"], params=replace(params, **CONFIGS[config]),
+                             planner=PLANNER[config] or DEFAULT_PLANNER)
             picture(scene, plan, DOCS / f"factory-{config}.png", f"factory tour, {title}")
         log(f"wrote {DOCS / 'factory-paper.png'} and {DOCS / 'factory-default.png'}")
     return 0

@@ -43,7 +43,7 @@ __all__ = ["DEFAULT_PLANNER", "PLANNERS", "guide_stopped", "legality_mode", "pla
 
 #: The tracking planners; the first is the default.
 PLANNERS = ("beam", "bfp", "optimal")
-DEFAULT_PLANNER = PLANNERS[0]
+DEFAULT_PLANNER = "optimal"
 
 
 def guide_stopped(status: str, time_index: int, t: float) -> SearchFailure:

@@ -5,7 +5,7 @@ import { $, fmt, h, num } from "./dom.js";
 import { api, apiKey, errorText, fieldErrors, Offline, SESSION, setApiKey } from "./api.js";
 import { History } from "./history.js";
 import { MapView } from "./map.js";
-import { ParamPanel } from "./params.js";
+import { DEFAULT_PLANNER, ParamPanel } from "./params.js";
 import { Pip } from "./pip.js";
 import { PlanQueue } from "./planner.js";
 import { Playback, poseAt } from "./playback.js";
@@ -74,7 +74,7 @@ function snapshot() { return { waypoints: map.waypoints, values: params.snapshot
 function restore(snap) {
   map.setWaypoints(snap.waypoints || [], -1);
   params.apply(snap.values || {});
-  const radio = document.querySelector(`input[name=planner][value="${snap.planner || "beam"}"]`);
+  const radio = document.querySelector(`input[name=planner][value="${snap.planner || DEFAULT_PLANNER}"]`);
   if (radio) radio.checked = true;
   params.setPlanner(planner());
   loadForbidden();
@@ -257,7 +257,7 @@ async function selectScene(id, { waypoints = null, values = null, planner: pl = 
   pip.setScene(S.scene);
   params.build(df.body);
   if (values) params.apply(values);
-  const radio = document.querySelector(`input[name=planner][value="${pl || "beam"}"]`);
+  const radio = document.querySelector(`input[name=planner][value="${pl || DEFAULT_PLANNER}"]`);
   if (radio) radio.checked = true;
   params.setPlanner(planner());
   map.setWaypoints(waypoints || S.scene.tour?.waypoints || [], -1);

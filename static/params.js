@@ -19,6 +19,9 @@ const SEND_IF_CHANGED = new Set(["max_steps"]);
 
 const label = (k) => LABELS[k] || k.replace(/_deg$/, "").replace(/_/g, " ").replace(/^./, (c) => c.toUpperCase());
 
+/** The planner a request without one gets (the service's default). */
+export const DEFAULT_PLANNER = "optimal";
+
 /** Whether the time weight changes anything, and why not. */
 export function timeWeightRule(planner, queue) {
   if (planner === "optimal") return { active: false, why: "inactive: the optimal planner minimises the cost without it" };
@@ -31,7 +34,7 @@ export class ParamPanel {
   /** containers: {camera, view, guide, search, weights} elements; onChange(key, {final}) */
   constructor(root, weightsRoot, onChange) {
     this.root = root; this.weightsRoot = weightsRoot; this.onChange = onChange;
-    this.specs = []; this.defaults = {}; this.values = {}; this.rows = {}; this.planner = "beam";
+    this.specs = []; this.defaults = {}; this.values = {}; this.rows = {}; this.planner = DEFAULT_PLANNER;
     this.disabled = false;
   }
 

@@ -2,6 +2,7 @@
 // request JSON. Opening /?tour=<id> restores a tour and plans it.
 import { $, download, h } from "./dom.js";
 import { api, errorText } from "./api.js";
+import { DEFAULT_PLANNER } from "./params.js";
 
 export class TourPanel {
   /** app: {current() -> {scene_id, waypoints, weights, params, planner}, open(tour), say(text, kind), saved(tour)} */
@@ -60,7 +61,7 @@ export class TourPanel {
     if (!doc || typeof doc !== "object" || !doc.scene_id) { this.app.say(`${file.name}: a request with a scene_id is needed`, "bad"); return; }
     this.setCurrent(null);
     await this.app.open({ name: "", scene_id: doc.scene_id, waypoints: doc.waypoints || [], weights: doc.weights || {},
-      params: doc.params || {}, planner: doc.planner || "beam" });
+      params: doc.params || {}, planner: doc.planner || DEFAULT_PLANNER });
   }
 
   async refresh() {

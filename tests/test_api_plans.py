@@ -54,7 +54,7 @@ def test_list_newest_first_filter_and_paging(client):
     page2 = client.get("/api/plans", params={"scene_id": "paper-fig4", "limit": 1, "offset": 1}).json()
     assert [p["id"] for p in page2["items"]] == [ids[1]]
     s = page["items"][1]
-    assert s["status"] == "ok" and s["planner"] == "beam" and s["n_samples"] == 515 and s["cost"] > 0
+    assert s["status"] == "ok" and s["planner"] == "optimal" and s["n_samples"] == 515 and s["cost"] > 0
     assert s["planning_ms"] > 0 and s["parent_id"] is None and "samples" not in s
     assert client.get("/api/plans", params={"limit": 0}).status_code == 422
 

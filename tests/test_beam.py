@@ -1,6 +1,7 @@
-"""The beam planner (issue 11, "the fast planner is far from the best"): the default planner,
-near-optimal on the bundled scenes under the paper's three weightings, never infeasible
-where the optimal planner finds a plan, and its band tables the same codes as the full ones."""
+"""The beam planner (issue 11, "the fast planner is far from the best"): near-optimal on the
+bundled scenes under the paper's three weightings, never infeasible where the optimal
+planner finds a plan, and its band tables the same codes as the full ones; and the optimal
+planner the default everywhere."""
 
 from __future__ import annotations
 
@@ -76,9 +77,9 @@ def test_widening_finds_the_corridor_a_narrow_band_misses():
     assert once.result.status == "ok" and once.widened == 1  # 80 degrees reach the corridor
 
 
-def test_default_beam_plans_the_corridor_and_says_infeasible_only_with_the_optimum():
+def test_beam_plans_the_corridor_and_says_infeasible_only_with_the_optimum():
     scene, params = _corridor_scene()
-    beam = plan_tour(scene, params=params)
+    beam = plan_tour(scene, params=params, planner="beam")
     assert beam.planner == "beam" and beam.status == "ok"
     # l_max too short to reach round the wall's end: nothing is legal, both say so alike
     blocked = replace(params, phi_range_deg=60.0)
@@ -109,7 +110,7 @@ def test_beam_plans_validate():
     # camtrack/validate/interim.py, until the planners guarantee every instant)
     for sid, case in [("factory", "c-direction"), ("paper-fig3", "d-movement"), ("westport", "b-distance")]:
         scene = bundled_scene(sid)
-        plan = plan_tour(scene, weights=Weights(**PAPER_CASES[case]))
+        plan = plan_tour(scene, weights=Weights(**PAPER_CASES[case]), planner="beam")
         report = validate_plan(scene, plan)
         assert plan.status == "ok" and report.ok, (sid, case, report.summary())
 
@@ -117,22 +118,24 @@ def test_beam_plans_validate():
 def test_time_weight_changes_nothing_under_beam():
     # f1 sums to the same over every complete path: the page says "inactive" (params.js)
     scene = bundled_scene("paper-fig3")
-    a = plan_tour(scene, weights=Weights(time=0, direction=100, distance=0))
-    b = plan_tour(scene, weights=Weights(time=5000, direction=100, distance=0))
-    np.testing.assert_array_equal(a.camera, b.camera)
+    for planner in ("beam", "optimal"):
+        a = plan_tour(scene, weights=Weights(time=0, direction=100, distance=0), planner=planner)
+        b = plan_tour(scene, weights=Weights(time=5000, direction=100, distance=0), planner=planner)
+        np.testing.assert_array_equal(a.camera, b.camera)
 
 
-def test_beam_is_the_default_everywhere(tmp_path):
-    assert DEFAULT_PLANNER == "beam" and PLANNERS[0] == "beam" and {"bfp", "optimal"} <= set(PLANNERS)
+def test_optimal_is_the_default_everywhere(tmp_path):
+    assert DEFAULT_PLANNER == "optimal" and set(PLANNERS) == {"beam", "bfp", "optimal"}
     scene = bundled_scene("paper-fig3")
-    assert PlanRequest.from_dict({"scene_id": "paper-fig3"}, scene_lookup=bundled_scene).planner == "beam"
+    assert plan_tour(scene).planner == "optimal"
+    assert PlanRequest.from_dict({"scene_id": "paper-fig3"}, scene_lookup=bundled_scene).planner == "optimal"
     assert PlanRequest.from_dict({"scene_id": "paper-fig3", "planner": "bfp"},
                                  scene_lookup=bundled_scene).planner == "bfp"
     out = tmp_path / "plan.json"
     assert main(["plan", "paper-fig3", "--out", str(out), "--quiet"]) == 0
-    assert json.loads(out.read_text())["planner"] == "beam"
-    args = build_parser().parse_args(["plan", "paper-fig3", "--planner", "optimal"])
-    assert args.planner == "optimal"
+    assert json.loads(out.read_text())["planner"] == "optimal"
+    args = build_parser().parse_args(["plan", "paper-fig3", "--planner", "beam"])
+    assert args.planner == "beam"
     res, camera, stats = track(scene, _traj(scene), weights=Weights(), params=Params())
     assert res.status == "ok" and stats.legality == "table"
 

@@ -228,10 +228,11 @@ def test_every_parameter_has_a_control_with_its_unit(browser, server: LiveServer
 def test_time_weight_says_when_it_acts(browser, server: LiveServer) -> None:
     page, console = open_page(browser, server)
     choose_scene(page, "factory")
-    assert page.is_disabled("#s-time") and "inactive" in page.text_content("#time-note")
-    page.check("input[name=planner][value=optimal]")
-    settled(page, "window.__camtrack.plan && window.__camtrack.plan.planner === 'optimal'")
+    settled(page, "window.__camtrack.plan && window.__camtrack.plan.planner === 'optimal'")  # the default
     assert page.is_disabled("#s-time") and "optimal" in page.text_content("#time-note")
+    page.check("input[name=planner][value=beam]")
+    settled(page, "window.__camtrack.plan && window.__camtrack.plan.planner === 'beam'")
+    assert page.is_disabled("#s-time") and "beam" in page.text_content("#time-note")
     page.check("input[name=planner][value=bfp]")
     page.click("#params details summary")
     page.select_option("#s-queue", "single")
@@ -385,7 +386,7 @@ def test_cancel_stops_planning(browser, server: LiveServer) -> None:
     page, console = open_page(browser, server)
     choose_scene(page, "paper-fig4")
     settled(page, "window.__camtrack.plan")
-    page.check("input[name=planner][value=optimal]")
+    page.check("input[name=planner][value=beam]")  # a new plan of about 0.1 s (the default is optimal)
     page.wait_for_selector("#cancel:not([hidden])", timeout=T)
     page.evaluate("document.getElementById('cancel').click()")
     settled(page, "window.__camtrack.plan === null")
