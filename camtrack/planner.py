@@ -1,8 +1,8 @@
 """Plan a whole tour: the guide's path, then the camera's tracking motion, then post-processing.
 
 This is the paper's pipeline (sections 3-4): a path planning module for the target, a
-motion tracking module for the camera (the beam planner by default, BFP, or the optimal
-dynamic-programming planner both are measured against), section 3's smoothing, then the motion's smoothing
+motion tracking module for the camera (the optimal dynamic-programming planner by default,
+the paper's BFP, or the beam planner, the programme in a band), section 3's smoothing, then the motion's smoothing
 (:mod:`camtrack.tracking.smoothing`) and the framing (:mod:`camtrack.tracking.framing`).
 The paper's configuration is ``planner="bfp", smooth_motion=False, framing="lazy"``.
 """
@@ -41,8 +41,9 @@ from camtrack.tracking.proof import proved_search
 
 __all__ = ["DEFAULT_PLANNER", "PLANNERS", "guide_stopped", "legality_mode", "plan_tour", "track", "warm_up"]
 
-#: The tracking planners; the first is the default.
+#: The tracking planners.
 PLANNERS = ("beam", "bfp", "optimal")
+#: The planner of a request that names none: exact, and the fastest on the bundled tours.
 DEFAULT_PLANNER = "optimal"
 
 
@@ -195,8 +196,9 @@ def plan_tour(
         parameters over the defaults of its units and scale; the paper scenes state the
         paper's). To change a few fields, use :func:`camtrack.defaults.effective_params`.
     planner : {"beam", "bfp", "optimal"}
-        ``beam`` (default): near-optimal and fast; ``bfp``: the paper's best-first
-        planner; ``optimal``: the exact optimum over the grid.
+        ``optimal`` (default): the exact optimum over the grid; ``beam``: the same
+        programme in a band of directions, faster on long tours; ``bfp``: the paper's
+        best-first planner.
     start : (phi, l), optional
         The camera's initial relative configuration (radians, units).
     deadline : float or Termination, optional

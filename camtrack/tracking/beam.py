@@ -1,5 +1,5 @@
-"""The default tracking planner: the optimal planner's dynamic programme inside a band
-(``planner: "beam"``).
+"""The banded tracking planner: the optimal planner's dynamic programme inside a band
+(``planner: "beam"``), faster than the full programme on long tours.
 
 BFP (:mod:`camtrack.tracking.bfp`, the paper's planner) is fast but greedy: under the
 direction weight it can drift to one side of a moving shadow and stay there (on paper-fig3

@@ -2,8 +2,9 @@
 
 The paper (section 1.1) rejects the dynamic-programming planner of LaValle et al. (1997)
 as too slow for interactive use (about 20 s) and trades global optimality for the speed
-of its best-first planner (BFP, sections 3-4). This module is that optimal reference, made
-fast enough to run beside BFP, so that BFP's cost can be measured against the optimum.
+of its best-first planner (BFP, sections 3-4). This module is that optimal planner, made
+fast enough to be camtrack's default (40-200 ms on the bundled tours) and the reference
+BFP's and the beam planner's costs are measured against.
 
 The problem
 -----------
