@@ -38,7 +38,7 @@ def test_drafts_expire_and_are_purged_and_can_be_kept(make_client):
     assert c.get(f"/api/plans/{k}").status_code == 200 and c.get("/api/plans").json()["total"] == 1
     metrics = c.get("/metrics").text
     assert 'camtrack_plans_purged_total{why="draft"} 2.0' in metrics
-    assert 'camtrack_plans_total{draft="true",planner="beam",status="ok"} 2.0' in metrics
+    assert 'camtrack_plans_total{draft="true",planner="optimal",status="ok"} 2.0' in metrics
 
 
 def test_an_expired_draft_is_gone_before_the_purge(make_client):
