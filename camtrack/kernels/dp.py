@@ -11,7 +11,7 @@ import numba as nb
 import numpy as np
 
 from camtrack.kernels.edges import LEGAL
-from camtrack.kernels.packs import camera_xy, move_cost, view_cost
+from camtrack.kernels.packs import bearing, move_cost, view_cost
 from camtrack.kernels.steps import distance_dips, forbidden_code, slice_span, step_key
 
 __all__ = ["dp_block", "dp_slice"]
@@ -61,8 +61,8 @@ def dp_slice(k, c_prev, codes, tr, lim, c, from_start, sx, sy, c_new, back_row, 
     cb0, sb0 = np.empty(n_phi), np.empty(n_phi)
     cb1, sb1 = np.empty(n_phi), np.empty(n_phi)
     for i in range(n_phi):
-        b0 = tr.theta[kp] + math.pi + tr.phi[i]
-        b1 = tr.theta[k] + math.pi + tr.phi[i]
+        b0 = bearing(tr.theta[kp], tr.phi[i])
+        b1 = bearing(tr.theta[k], tr.phi[i])
         cb0[i], sb0[i] = math.cos(b0), math.sin(b0)
         cb1[i], sb1[i] = math.cos(b1), math.sin(b1)
     for i in range(n_phi):

@@ -245,6 +245,16 @@ def _inside(px, py, g):
     return flag ^ odd
 
 
+@nb.njit(cache=True, inline="always")
+def _inside_code(px, py, g, inside):
+    """``inside`` for a point inside the region of grid ``g``, LEGAL outside, AMBIGUOUS too
+    close to its boundary to say (:func:`_inside`)."""
+    ins = _inside(px, py, g)
+    if ins < 0:
+        return AMBIGUOUS
+    return inside if ins == 1 else LEGAL
+
+
 @nb.njit(cache=True)
 def min_dist(px, py, radius, g):
     """Distance from (px, py) to the nearest edge of ``g`` within ``radius`` (``inf`` when none is)."""
@@ -337,12 +347,7 @@ def _occlusion(cx, cy, tx, ty, width, v, v_local, n_local, tri_x, tri_y):
     if unsure:
         return AMBIGUOUS
     # no edge meets the cone: it is wholly inside or outside the view region
-    ins = _inside(cx, cy, v)
-    if ins < 0:
-        return AMBIGUOUS
-    if ins == 1:
-        return OCCLUSION
-    return LEGAL
+    return _inside_code(cx, cy, v, OCCLUSION)
 
 
 @nb.njit(cache=True)
@@ -363,11 +368,7 @@ def _collision(cx, cy, radius, m):
             return COLLISION
         if d <= radius + DELTA:
             return AMBIGUOUS
-        ins = _inside(cx, cy, m)
-        if ins < 0:
-            return AMBIGUOUS
-        if ins == 1:
-            return COLLISION
+        return _inside_code(cx, cy, m, COLLISION)
     return LEGAL
 
 

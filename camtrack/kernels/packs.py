@@ -19,7 +19,8 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-__all__ = ["Costs", "Limits", "Track", "camera_xy", "in_range", "move_cost", "node_cost", "step_cost", "view_cost"]
+__all__ = ["Costs", "Limits", "Track", "bearing", "camera_xy", "in_range", "move_cost", "node_cost", "step_cost",
+           "view_cost"]
 
 
 class Track(NamedTuple):
@@ -97,10 +98,17 @@ class Costs(NamedTuple):
 
 
 @nb.njit(cache=True, inline="always")
+def bearing(theta, phi):
+    """World bearing from a target heading ``theta`` to a camera at direction ``phi``
+    (phi = 0 is right behind)."""
+    return theta + math.pi + phi
+
+
+@nb.njit(cache=True, inline="always")
 def camera_xy(tx, ty, theta, phi, l):
     """World position of a camera at (phi, l) from a target at (tx, ty) heading ``theta``:
-    bearing ``theta + pi + phi`` (phi = 0 is right behind), distance ``l``."""
-    b = theta + math.pi + phi
+    :func:`bearing` ``theta + pi + phi``, distance ``l``."""
+    b = bearing(theta, phi)
     return tx + l * math.cos(b), ty + l * math.sin(b)
 
 

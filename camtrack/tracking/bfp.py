@@ -166,8 +166,8 @@ def _run(problem: TrackingProblem, heap, two_level: bool, state: SearchState, ou
          ) -> tuple[int, int, str | None]:
     """Drive the compiled loop in chunks: (kernel status, goal node, why it was stopped or None)."""
     space, checker = problem.space, problem.validity
-    args = (problem.track, problem.limits, problem.search_costs, problem.motion_grid, problem.view_grid, problem.view_all,
-            state, out)
+    args = (problem.track, problem.limits, problem.search_costs, problem.motion_grid, problem.view_grid,
+            problem.view_all, state, out)
     while True:
         reason = stop.reason()
         if reason is None and max_expanded is not None and out.counters[1] >= max_expanded:

@@ -71,13 +71,6 @@ class CostModel:
         p = self.params
         return 1.0 / (p.v_max * p.time_step)
 
-    def pack(self) -> Costs:
-        """The weights and scales as the kernels' :class:`~camtrack.kernels.packs.Costs`
-        (where eq. (1) is written for compiled code)."""
-        w, p = self.weights, self.params
-        return Costs(float(w.time), float(w.direction), float(w.distance), float(w.movement), float(self.f2_scale),
-                     float(self.f3_scale), float(self.f4_scale), float(p.phi0), float(p.l0))
-
     @property
     def tie_movement(self) -> float:
         """The searches' extra movement weight: :data:`TIE_BREAK` times the largest of the
@@ -91,8 +84,12 @@ class CostModel:
         return self.tie_movement * max(self.n_steps - 1, 0)
 
     def search_pack(self) -> Costs:
-        """:meth:`pack` with the tie-break's movement weight added: what the searches minimise."""
-        return self.pack()._replace(w_mov=float(self.weights.movement) + self.tie_movement)
+        """The weights and scales as the kernels' :class:`~camtrack.kernels.packs.Costs`
+        (where eq. (1) is written for compiled code), the tie-break's movement weight
+        added: what the searches minimise."""
+        w, p = self.weights, self.params
+        return Costs(float(w.time), float(w.direction), float(w.distance), float(w.movement) + self.tie_movement,
+                     float(self.f2_scale), float(self.f3_scale), float(self.f4_scale), float(p.phi0), float(p.l0))
 
     def f1(self, k: np.ndarray | int) -> np.ndarray:
         n = self.n_steps - 1

@@ -3,9 +3,10 @@
 1. :func:`smooth_path` replaces stretches of the path with straight segments in
    (t, phi, l) wherever every sample on the segment stays legal (speed included) and the
    accumulated cost drops (the searches' cost, tie-break included:
-   :meth:`camtrack.tracking.cost.CostModel.search_step_cost`). It is a separate step that keeps the path valid: the changed
-   steps are proved between samples (:func:`camtrack.tracking.proof.revert_unproved`) and
-   a stretch whose steps are not goes back to the proved path.
+   :meth:`camtrack.tracking.cost.CostModel.search_step_cost`). It is a separate step that
+   keeps the path valid: the changed steps are proved between samples
+   (:func:`camtrack.tracking.proof.revert_unproved`) and a stretch whose steps are not goes
+   back to the proved path.
 2. :func:`view_angles` unlocks the view angle, locked during the search: the camera does
    not rotate unless the target is about to leave the view cone, and then by the least
    rotation that keeps it on the cone's edge -- an edge drawn in by how far the guide's

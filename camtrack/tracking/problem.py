@@ -47,11 +47,9 @@ class TrackingProblem:
     cost : CostModel
     track : Track
         Trajectory and grid for the kernels.
-    costs : Costs
-        Eq. (1)'s weights and scales for the kernels.
     search_costs : Costs
-        ``costs`` with the searches' tie-break (:meth:`CostModel.search_pack`): what BFP and
-        the DP minimise.
+        Eq. (1)'s weights and scales for the kernels, with the searches' tie-break
+        (:meth:`CostModel.search_pack`): what BFP, the DP and the path smoothing minimise.
     view_all : ndarray of int64
         Every view-blocking edge's index (the kernels narrow it per expansion).
     """
@@ -62,7 +60,6 @@ class TrackingProblem:
     motion: MotionChecker
     cost: CostModel
     track: Track
-    costs: Costs
     search_costs: Costs
     view_all: np.ndarray
 
@@ -89,8 +86,7 @@ class TrackingProblem:
         validity = TableChecker(scene, space) if legality == "table" else ExactChecker(scene, space)
         cost = CostModel(weights, params, space.n_t)
         view_all = np.arange(len(validity.view_grid.edges), dtype=np.int64)
-        return cls(scene, space, validity, MotionChecker(space), cost, space.track(), cost.pack(), cost.search_pack(),
-                   view_all)
+        return cls(scene, space, validity, MotionChecker(space), cost, space.track(), cost.search_pack(), view_all)
 
     @property
     def params(self) -> Params:
