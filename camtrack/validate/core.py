@@ -8,7 +8,7 @@ instant between the samples. The limits are the caller's, not the plan's, when g
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
@@ -19,10 +19,25 @@ from camtrack.validate.cone import CONE_DEPTH, cone_interval_violations
 from camtrack.validate.motion import Motion, capsule_violations, range_interval_violations, speed_interval_violations
 from camtrack.validate.report import ValidationReport, Violation
 
-if TYPE_CHECKING:  # the planners' proof (camtrack.tracking.proof) uses this package; camtrack.plan uses them
-    from camtrack.plan import Plan
+__all__ = ["PlanSamples", "interval_violations", "limits_violations", "validate_plan"]
 
-__all__ = ["interval_violations", "limits_violations", "validate_plan"]
+
+class PlanSamples(Protocol):
+    """What :func:`validate_plan` reads of a plan; :class:`camtrack.plan.Plan` is one. (This
+    package sits below the plan: the planners' proofs use it.)"""
+
+    status: str
+    scene_name: str
+    scene_sha256: str
+    waypoints: np.ndarray
+    params: Params
+    t: np.ndarray
+    target: np.ndarray
+    camera: np.ndarray
+    interpolation: str
+
+    @property
+    def n(self) -> int: ...
 
 _ORDER = ("bounds", "collision", "occlusion", "distance", "direction", "view_angle", "speed")
 
@@ -136,7 +151,7 @@ def _position(v: Violation) -> tuple[int, float]:
     return (0, 0.0)
 
 
-def validate_plan(scene: Scene, plan: Plan, params: Params | None = None, *, waypoints: np.ndarray | None = None,
+def validate_plan(scene: Scene, plan: PlanSamples, params: Params | None = None, *, waypoints: np.ndarray | None = None,
                   continuous: bool = True) -> ValidationReport:
     """Check a plan exactly, at its samples and at every instant between them.
 
@@ -154,7 +169,8 @@ def validate_plan(scene: Scene, plan: Plan, params: Params | None = None, *, way
     Parameters
     ----------
     scene : Scene
-    plan : Plan
+    plan : PlanSamples
+        A :class:`camtrack.plan.Plan`, or anything with its samples and params.
     params : Params, optional
         The limits to check against (radii, ``v_max``, view cone, distance and direction
         ranges, must-see width, waypoint tolerance): the caller's, e.g. a request's. Then
