@@ -1,6 +1,7 @@
 // The 2D layout map (SVG, to scale): obstacles, where the guide cannot stand, waypoints, the plan,
 // the pose at the playback time; zoom (wheel, buttons), pan (drag empty space), fit, a grid and a
 // scale bar in scene units, the cursor's coordinates.
+import { fmt } from "./dom.js";
 import { drawGrid, insideAny, nice, scaleBar } from "./grid.js";
 
 const NS = "http://www.w3.org/2000/svg";
@@ -210,8 +211,11 @@ export class MapView {
     el("line", { x1: x - r, y1: y + r, x2: x + r, y2: y - r }, g);
     const why = Object.entries(f.reasons || {}).filter(([, v]) => v > 0).sort((a, b) => b[1] - a[1]).map(([k, v]) => `${k} ${v}`).join(", ");
     const t = el("text", { x: x + r * 1.3, y: y - r * 0.4, "font-size": u * 2.4 }, g);
-    t.textContent = `impossible at t=${f.t}s${why ? " (" + why + ")" : ""}`;
-    if (x + r * 1.3 + t.textContent.length * u * 1.25 > this.view.x + this.view.w) { t.setAttribute("text-anchor", "end"); t.setAttribute("x", x - r * 1.3); }
+    t.textContent = `impossible at t=${fmt(f.t, 2)} s${why ? " (" + why + ")" : ""}`;
+    // right of the mark, else left of it, and within the view either way (the width estimated)
+    const wide = t.textContent.length * u * 1.25, right = this.view.x + this.view.w;
+    const tx = x + r * 1.3 + wide <= right ? x + r * 1.3 : x - r * 1.3 - wide;
+    t.setAttribute("x", Math.max(this.view.x, Math.min(tx, right - wide)));
     el("title", {}, g).textContent = f.message;
   }
 
