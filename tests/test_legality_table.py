@@ -15,7 +15,7 @@ from camtrack.defaults import scene_defaults
 from camtrack.guide import plan_guide
 from camtrack.params import Params, Weights
 from camtrack.planner import track
-from camtrack.tracking import ExactChecker, SliceLegality, TableChecker, TargetTrajectory, TrackingSpace
+from camtrack.tracking import ExactChecker, Reason, SliceLegality, TableChecker, TargetTrajectory, TrackingSpace
 
 WEIGHTS = [Weights(distance=100), Weights(distance=0, direction=100), Weights(distance=0, movement=100)]
 
@@ -66,6 +66,40 @@ def test_slice_table_is_lazy_and_exact():
     assert chk.slices_known() == list(range(5, 5 + 8))  # the block asked for, not all
     np.testing.assert_array_equal(tab, chk.compute(5, phi, l))
     np.testing.assert_array_equal(chk.slice_tables(3, 6)[2], tab)
+
+
+@pytest.mark.parametrize("sid", ["factory", "aws-warehouse"])
+def test_tables_filled_by_several_threads_are_one_threads(sid, monkeypatch):
+    """The slice tables split over threads give the same codes and the same counts of
+    work (the stats' legality_evaluated) as one thread, and the threads really run."""
+    import threading
+
+    import camtrack.tracking.workers as W
+
+    params = _tour_params(sid)
+    scene, traj = _bundled_trajectory(sid, params)
+    space = TrackingSpace(traj, params)
+    seen = set()
+    ray_codes = SliceLegality.ray_codes
+
+    def spy(self, ks, iis):
+        seen.add(threading.get_ident())
+        return ray_codes(self, ks, iis)
+
+    monkeypatch.setattr(SliceLegality, "ray_codes", spy)
+    out = {}
+    for threads in (1, 3):
+        monkeypatch.setattr(W, "TABLE_THREADS", threads)
+        monkeypatch.setattr(W, "MIN_COLUMNS", 16)
+        seen.clear()
+        chk = TableChecker(scene, space, block=64)
+        codes = np.concatenate([chk.slice_tables(k, min(k + 64, space.n_t)) for k in range(0, space.n_t, 64)])
+        out[threads] = (codes, chk.counts.evaluated, chk.counts.ambiguous, len(seen))
+    (a, ev_a, amb_a, n_a), (b, ev_b, amb_b, n_b) = out[1], out[3]
+    np.testing.assert_array_equal(a, b)
+    assert (ev_a, amb_a) == (ev_b, amb_b)
+    assert n_a == 1 and n_b >= 2
+    assert (a == Reason.COLLISION).any() and (a == Reason.OCCLUSION).any()  # the tables decide both
 
 
 @pytest.mark.parametrize("sid", sorted(bundled_scenes()))

@@ -27,9 +27,9 @@ import shapely
 from camtrack.kernels.packs import camera_xy
 
 __all__ = ["AMBIGUOUS", "BOUNDS", "COLLISION", "DELTA", "LEGAL", "N_REASONS", "OCCLUSION", "REASON_NAMES", "SPEED",
-           "EdgeGrid", "classify", "classify_one", "clear_grid", "collision_codes", "cone_code", "edges_in_box",
-           "min_dist", "near_boundary", "near_cells", "orient", "point_segment", "point_segment_distance",
-           "segment_segment"]
+           "EdgeGrid", "classify", "classify_one", "clear_grid", "collision_code", "collision_codes", "cone_code",
+           "edges_in_box", "min_dist", "near_boundary", "near_cells", "orient", "point_segment",
+           "point_segment_distance", "segment_segment"]
 
 #: Reason codes, in the order the checks run: the first failing check names a rejection.
 LEGAL, BOUNDS, COLLISION, OCCLUSION, SPEED = 0, 1, 2, 3, 4
@@ -359,7 +359,7 @@ def cone_code(cx, cy, tx, ty, width, v, v_local, n_local, tri_x, tri_y):
 
 
 @nb.njit(cache=True, inline="always")
-def _collision(cx, cy, radius, m):
+def collision_code(cx, cy, radius, m):
     """COLLISION, LEGAL or AMBIGUOUS: the camera disc against the motion-blocking edges
     (distance against the radius, and containment)."""
     if len(m.edges):
@@ -380,7 +380,7 @@ def collision_codes(cx, cy, radius, m):
     n = len(cx)
     out = np.empty(n, np.uint8)
     for a in range(n):
-        out[a] = _collision(cx[a], cy[a], radius, m)
+        out[a] = collision_code(cx[a], cy[a], radius, m)
     return out
 
 
@@ -400,7 +400,7 @@ def classify_one(cx, cy, tx, ty, inr, lim, m, v, v_local, n_local, tri_x, tri_y)
         return BOUNDS
     if slack <= DELTA:
         return AMBIGUOUS
-    code = _collision(cx, cy, radius, m)
+    code = collision_code(cx, cy, radius, m)
     if code != LEGAL:
         return code
     if len(v.edges):

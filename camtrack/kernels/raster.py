@@ -15,12 +15,15 @@ import math
 import numba as nb
 import numpy as np
 
-from camtrack.kernels.edges import LEGAL, OCCLUSION, cone_code, point_segment_distance
-from camtrack.kernels.packs import camera_xy
+from camtrack.kernels.edges import (AMBIGUOUS, BOUNDS, COLLISION, LEGAL, OCCLUSION, collision_code, cone_code,
+                                    point_segment_distance)
+from camtrack.kernels.packs import bearing, camera_xy
 
-__all__ = ["bisect_cones", "distance_field", "ray_pass"]
+__all__ = ["bisect_cones", "column_prechecks", "distance_field", "ray_pass"]
 
 _CLEAR, _BLOCKED, _OPEN = 0, 1, 2
+#: The motion raster's per-cell verdicts (camtrack.tracking.table.ClearanceRaster.verdicts).
+_CELL_AMBIGUOUS, _CELL_HIT = 0, 2
 
 
 @nb.njit(cache=True, nogil=True)
@@ -62,6 +65,74 @@ def distance_field(edges, xs, ys, cap):
                 if d < out[j, i]:
                     out[j, i] = d
     return out
+
+
+@nb.njit(cache=True, nogil=True)
+def column_prechecks(tx, ty, theta, phi, iis, l, in_range, box, grid, mcode, m, out, n_tested):
+    """Bounds and collision of every configuration of columns of the grid, in one pass.
+
+    Parameters
+    ----------
+    tx, ty, theta, phi : ndarray, shape (P,)
+        Each column's target pose and tracking direction.
+    iis : ndarray of int64, shape (P,)
+        Each column's tracking-direction index (its row of ``in_range``).
+    l : ndarray, shape (n_l,)
+    in_range : ndarray of bool, shape (n_phi, n_l)
+        The parameter bounds of a slice's nodes.
+    box : tuple (xmin, ymin, xmax, ymax, r)
+        The workspace bounds; a camera disc of radius ``r`` (the camera radius plus
+        ``EPS``) must lie inside them.
+    grid : tuple (x0, y0, inv, nx, ny)
+        The motion raster's lower-left corner, ``1 / cell``, columns and rows.
+    mcode : ndarray of uint8, shape (ny * nx,) or (0,)
+        The motion raster's verdicts at the collision radius; empty: no motion obstacle.
+    m : EdgeGrid
+        The motion-blocking edges, for the cameras in cells the raster cannot decide.
+    out : ndarray of uint8, shape (P, n_l)
+        Receives ``BOUNDS`` and ``COLLISION``.
+    n_tested : ndarray of int64, shape (1,)
+        Accumulates the cameras tested against the edges.
+
+    Returns
+    -------
+    ok : ndarray of bool, shape (P, n_l)
+        In bounds and surely clear of collision.
+    unsure : ndarray of bool, shape (P, n_l)
+        In bounds, within ``DELTA`` of the collision radius: for shapely.
+    """
+    xmin, ymin, xmax, ymax, r = box
+    x0, y0, inv, nx, ny = grid
+    has_motion = len(mcode) > 0
+    P, n_l = out.shape
+    ok = np.zeros((P, n_l), dtype=np.bool_)
+    unsure = np.zeros((P, n_l), dtype=np.bool_)
+    for p in range(P):
+        b = bearing(theta[p], phi[p])  # camera_xy's arithmetic, the sine and cosine once per column
+        c, s = math.cos(b), math.sin(b)
+        for j in range(n_l):
+            cx, cy = tx[p] + l[j] * c, ty[p] + l[j] * s
+            if not (in_range[iis[p], j] and cx - r >= xmin and cx + r <= xmax and cy - r >= ymin and cy + r <= ymax):
+                out[p, j] = BOUNDS
+                continue
+            if has_motion:
+                ix = min(max(int((cx - x0) * inv), 0), nx - 1)
+                iy = min(max(int((cy - y0) * inv), 0), ny - 1)
+                v = mcode[iy * nx + ix]
+                if v == _CELL_HIT:
+                    out[p, j] = COLLISION
+                    continue
+                if v == _CELL_AMBIGUOUS:
+                    n_tested[0] += 1
+                    code = collision_code(cx, cy, r, m)
+                    if code == COLLISION:
+                        out[p, j] = COLLISION
+                        continue
+                    if code == AMBIGUOUS:
+                        unsure[p, j] = True
+                        continue
+            ok[p, j] = True
+    return ok, unsure
 
 
 @nb.njit(cache=True, nogil=True, inline="always")

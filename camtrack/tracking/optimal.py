@@ -66,6 +66,7 @@ from camtrack.tracking.problem import TrackingProblem
 from camtrack.tracking.result import SearchResult, search_failure
 from camtrack.tracking.space import NEIGHBOUR_OFFSETS, TrackingSpace
 from camtrack.tracking.validity import REASONS, Reason, ValidityChecker, reason_counts
+from camtrack.tracking.workers import beside
 
 __all__ = ["optimal_search"]
 
@@ -140,12 +141,18 @@ def optimal_search(
     fb = no_forbidden() if forbidden is None else forbidden
     args = (problem.track, problem.limits, problem.search_costs, start is not None, sx, sy, back, counts, fb)
     stop = Termination.of(deadline)
-    for k0 in range(1, n_t, block):
+    starts = list(range(1, n_t, block))
+    tables = checker.slice_tables(1, min(1 + block, n_t))
+    for b, k0 in enumerate(starts):
         reason = stop.reason()
         if reason is not None:
             return _partial(space, reason, back, c_prev, k_done, phi_s, l_s, None, counts)
         k1 = min(k0 + block, n_t)
-        reached = dp_block(k0, k1, c_prev, checker.slice_tables(k0, k1), *args)
+        # this block's DP runs beside the next block's tables (both compiled, without the GIL)
+        step = beside(dp_block, k0, k1, c_prev, tables, *args)
+        if b + 1 < len(starts):
+            tables = checker.slice_tables(k1, min(k1 + block, n_t))
+        reached = step.result()
         if reached < k1:
             rc = _reasons_at(space, checker, reached, np.isfinite(c_prev))
             return _partial(space, "infeasible", back, c_prev, reached - 1, phi_s, l_s, rc, counts)

@@ -54,13 +54,13 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from camtrack.geometry import EPS, camera_positions, discs_inside
-from camtrack.kernels.edges import AMBIGUOUS, COLLISION, collision_codes
+from camtrack.geometry import EPS
 from camtrack.kernels.packs import Limits
-from camtrack.kernels.raster import bisect_cones, distance_field, ray_pass
+from camtrack.kernels.raster import bisect_cones, column_prechecks, distance_field, ray_pass
 from camtrack.scene import Scene
 from camtrack.tracking.space import TrackingSpace
 from camtrack.tracking.validity import ExactChecker, Reason
+from camtrack.tracking.workers import columns_in_parallel
 
 __all__ = ["OUTSIDE_BAND", "ClearanceRaster", "SliceLegality", "TableChecker", "clearance_raster", "default_cell"]
 
@@ -240,14 +240,15 @@ class SliceLegality:
         self._rho = math.hypot(self.delta / 2, self._half)
         hd = self.cell * math.sqrt(0.5)
         cap = max(self._radius + EPS, self._rho) + 3 * hd + 1e-3
-        self._motion = scene.motion_geometry if scene.motion_obstacles else None
-        self._view = scene.view_geometry if scene.view_obstacles else None
         self._exact = exact if exact is not None else ExactChecker(scene, space)  # what the raster leaves open
         mr = clearance_raster(scene, "motion", self.cell, cap)
         vr = clearance_raster(scene, "view", self.cell, cap)
         self._mr, self._vr = mr, vr
         # Collision uses dwithin(r + EPS): "hit" = distance <= r + EPS.
-        self._mcode = mr.verdicts(self._radius + EPS).ravel() if mr is not None else None
+        self._mcode = mr.verdicts(self._radius + EPS).ravel() if mr is not None else np.zeros(0, dtype=np.uint8)
+        self._mgrid = (float(mr.x0), float(mr.y0), 1.0 / mr.cell, int(mr.field.shape[1]), int(mr.field.shape[0])) \
+            if mr is not None else (0.0, 0.0, 1.0, 1, 1)
+        self._box = (*map(float, scene.bounds), float(self._radius + EPS))
         # No legal cone is longer than the bounds' diagonal (its camera would be outside them),
         # so the axis samples stop there whatever l_max says (a huge l_max once asked for
         # tables of millions of samples per view distance: tens of GB).
@@ -287,7 +288,13 @@ class SliceLegality:
         phi_f, l_f = space.slice_configs()
         self._phi_f, self._l_f = phi_f, l_f
         self._in_range = space.in_range(phi_f, l_f)
+        self._in_range_grid = self._in_range.reshape(space.n_phi, space.n_l)
         self.exact_tests = 0
+        self._lock = threading.Lock()
+
+    def _count_tests(self, n: int) -> None:
+        with self._lock:  # ray_codes runs in several threads at once (TableChecker._fill)
+            self.exact_tests += n
 
     def codes(self, ks: np.ndarray) -> np.ndarray:
         """Reason codes of every node of slices ``ks``.
@@ -333,36 +340,19 @@ class SliceLegality:
         if P == 0:
             return out
         phi_p = sp.phi[iis]
-        # Same per-element arithmetic as compute(): camera_xy over (P, n_l).
         tr = sp.trajectory
-        cam = camera_positions(tr.xy[ks][:, None, :], tr.theta[ks][:, None], phi_p[:, None], sp.l[None, :])
-        ok = self._in_range.reshape(sp.n_phi, n_l)[iis] & discs_inside(cam.reshape(-1, 2), self._radius,
-                                                                        self.scene.bounds, margin=EPS).reshape(P, n_l)
-        out[~ok] = Reason.BOUNDS
-        # ---- collision
-        if self._mcode is not None:
-            cell = self._mr.cell_index(cam[..., 0], cam[..., 1])
-            v = self._mcode[cell]
-            hit = ok & (v == _HIT)
-            amb = ok & (v == _AMBIGUOUS)
-            out[hit] = Reason.COLLISION
-            ok &= ~hit
-            if amb.any():
-                # the compiled collision test alone (occlusion is decided below), shapely for
-                # the cameras it leaves within DELTA of the radius
-                bi, bj = np.nonzero(amb)
-                self.exact_tests += len(bi)
-                ex = self._exact
-                hit = collision_codes(cam[bi, bj, 0], cam[bi, bj, 1], ex.limits.radius, ex.motion_grid)
-                unsure = np.nonzero(hit == AMBIGUOUS)[0]
-                hit = hit == COLLISION
-                ex.counts.evaluated += len(bi)
-                if len(unsure):
-                    ex.counts.ambiguous += len(unsure)
-                    hit[unsure] = ex.compute(ks[bi[unsure]], phi_p[bi[unsure]], sp.l[bj[unsure]]) == Reason.COLLISION
-                    ex.counts.evaluated -= len(unsure)
-                out[bi[hit], bj[hit]] = Reason.COLLISION
-                ok[bi[hit], bj[hit]] = False
+        # ---- bounds and collision, compiled (the motion raster, the edges where it is unsure)
+        n_tested = np.zeros(1, dtype=np.int64)
+        ok, unsure = column_prechecks(tr.xy[ks, 0], tr.xy[ks, 1], tr.theta[ks], phi_p, iis, sp.l, self._in_range_grid,
+                                      self._box, self._mgrid, self._mcode, self._exact.motion_grid, out, n_tested)
+        bi, bj = np.nonzero(unsure)
+        n_unsure = len(bi)
+        if n_unsure:  # shapely, as ExactChecker.compute decides
+            hit = self._exact.compute(ks[bi], phi_p[bi], sp.l[bj]) == Reason.COLLISION
+            out[bi[hit], bj[hit]] = Reason.COLLISION
+            ok[bi[~hit], bj[~hit]] = True
+        self._count_tests(int(n_tested[0]))
+        self._exact.counts.add(evaluated=int(n_tested[0]) - n_unsure, ambiguous=n_unsure)
         if self._vr is not None and ok.any():
             self._occlusion(ks, phi_p, ok, out)
         return out
@@ -392,12 +382,11 @@ class SliceLegality:
         n_tested = np.zeros(1, dtype=np.int64)
         amb = bisect_cones(open_, ok, out, tr.xy[ks, 0], tr.xy[ks, 1], tr.theta[ks], phi_p, sp.l, self._width,
                            self._exact.view_grid, kidx.astype(np.int64), offs, items, n_tested)
-        self.exact_tests += int(n_tested[0])
+        self._count_tests(int(n_tested[0]))
         bi, bj = np.nonzero(amb)
         if len(bi):
-            self._exact.counts.ambiguous += len(bi)
+            self._exact.counts.add(ambiguous=len(bi), evaluated=-len(bi))
             codes = self._exact.compute(ks[bi], phi_p[bi], sp.l[bj])
-            self._exact.counts.evaluated -= len(bi)
             occ = codes == Reason.OCCLUSION
             out[bi[occ], bj[occ]] = Reason.OCCLUSION
 
@@ -511,7 +500,7 @@ class TableChecker:
         if self._slicer is None:
             self._slicer = SliceLegality(self.exact.scene, self.space, exact=self.exact)
         ks = bk + k0
-        codes = self._slicer.ray_codes(ks, bi)
-        self.counts.evaluated += codes.size
+        codes = columns_in_parallel(self._slicer.ray_codes, ks, bi)
+        self.counts.add(evaluated=codes.size)
         self._codes[ks, bi] = codes
         self._known[ks, bi] = True

@@ -22,7 +22,8 @@ future work, section 6).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import threading
+from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Protocol
 
@@ -65,6 +66,13 @@ class CheckCounts:
 
     evaluated: int = 0
     ambiguous: int = 0
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
+
+    def add(self, evaluated: int = 0, ambiguous: int = 0) -> None:
+        """Count work done, safely from several threads (the slice tables fill in parallel)."""
+        with self._lock:
+            self.evaluated += evaluated
+            self.ambiguous += ambiguous
 
 
 class MotionChecker:
@@ -134,8 +142,6 @@ class ExactChecker:
         p = space.params
         self.scene = scene
         self.space = space
-        self._motion = scene.motion_geometry if scene.motion_obstacles else None
-        self._view = scene.view_geometry if scene.view_obstacles else None
         self._radius = p.camera_radius
         self._width = p.must_see_width
         self.motion_grid = scene.edge_grid("motion")
@@ -158,21 +164,23 @@ class ExactChecker:
         phi = np.asarray(phi, dtype=float)
         l = np.asarray(l, dtype=float)
         n = len(phi)
-        self.counts.evaluated += n
+        self.counts.add(evaluated=n)
         codes = np.zeros(n, dtype=np.uint8)
         cam = self.space.camera_xy(k, phi, l)
         ok = self.space.in_range(phi, l) & discs_inside(cam, self._radius, self.scene.bounds, margin=EPS)
         codes[~ok] = Reason.BOUNDS
         idx = np.nonzero(ok)[0]
-        if self._motion is not None and len(idx):
-            clear = discs_clear(cam[idx], self._radius, self._motion, margin=EPS)
+        # the scene's prepared geometry of the calling thread (tables fill in several)
+        scene = self.scene
+        if scene.motion_obstacles and len(idx):
+            clear = discs_clear(cam[idx], self._radius, scene.motion_geometry, margin=EPS)
             codes[idx[~clear]] = Reason.COLLISION
             idx = idx[clear]
-        if self._view is not None and len(idx):
+        if scene.view_obstacles and len(idx):
             txy = self.space.trajectory.xy
             target = np.broadcast_to(txy[k], (len(idx), 2)) if np.ndim(k) == 0 else txy[np.asarray(k)[idx]]
             tri = cone_triangles(cam[idx], target, self._width)
-            clear = triangles_clear(tri, self._view)
+            clear = triangles_clear(tri, scene.view_geometry)
             codes[idx[~clear]] = Reason.OCCLUSION
         return codes
 
@@ -217,11 +225,10 @@ class ExactChecker:
                          self.view_grid, self._view_local(k))
         amb = np.nonzero(codes == AMBIGUOUS)[0]
         if len(amb):
-            self.counts.ambiguous += len(amb)
+            self.counts.add(ambiguous=len(amb), evaluated=-len(amb))
             kk = k if np.ndim(k) == 0 else np.asarray(k)[amb]
             codes[amb] = self.compute(kk, phi[amb], l[amb])
-            self.counts.evaluated -= len(amb)
-        self.counts.evaluated += n
+        self.counts.add(evaluated=n)
         return codes
 
     def slice_table(self, k: int) -> np.ndarray:
