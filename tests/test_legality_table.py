@@ -68,6 +68,20 @@ def test_slice_table_is_lazy_and_exact():
     np.testing.assert_array_equal(chk.slice_tables(3, 6)[2], tab)
 
 
+@pytest.mark.parametrize("sid", sorted(bundled_scenes()))
+def test_edges_near_many_points_are_each_points(sid):
+    grid = bundled_scenes()[sid].edge_grid("view")
+    b = bundled_scenes()[sid].bounds
+    rng = np.random.default_rng(3)
+    x, y = rng.uniform(b[0], b[2], 200), rng.uniform(b[1], b[3], 200)
+    for radius in (0.0, (b[2] - b[0]) / 20, (b[2] - b[0]) / 2):
+        offs, items = grid.near_many(x, y, radius)
+        assert offs.shape == (201,) and offs[-1] == len(items)
+        for q in range(200):
+            np.testing.assert_array_equal(items[offs[q]:offs[q + 1]], grid.near(x[q], y[q], radius))
+    assert offs[-1] > 0  # the large radius finds edges
+
+
 @pytest.mark.parametrize("sid", ["factory", "aws-warehouse"])
 def test_tables_filled_by_several_threads_are_one_threads(sid, monkeypatch):
     """The slice tables split over threads give the same codes and the same counts of

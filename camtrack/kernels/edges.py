@@ -120,6 +120,33 @@ class EdgeGrid(NamedTuple):
         return np.nonzero((b[:, 0] <= x + radius) & (b[:, 2] >= x - radius)
                           & (b[:, 1] <= y + radius) & (b[:, 3] >= y - radius))[0].astype(np.int64)
 
+    def near_many(self, x: np.ndarray, y: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`near` of many points at once, as CSR lists.
+
+        Parameters
+        ----------
+        x, y : ndarray, shape (K,)
+
+        Returns
+        -------
+        offs : ndarray of int64, shape (K + 1,)
+        items : ndarray of int64
+            ``items[offs[q]:offs[q + 1]]`` is ``near(x[q], y[q], radius)``, in its order.
+        """
+        x = np.asarray(x, dtype=float).reshape(-1, 1)
+        y = np.asarray(y, dtype=float).reshape(-1, 1)
+        b = self.bbox
+        rows_per = max(1, 4_000_000 // max(len(b), 1))  # at most a few MB of booleans at once
+        offs = [np.zeros(1, np.int64)]
+        items = []
+        for a in range(0, len(x), rows_per):
+            xa, ya = x[a:a + rows_per], y[a:a + rows_per]
+            rows, cols = np.nonzero((b[:, 0] <= xa + radius) & (b[:, 2] >= xa - radius)
+                                    & (b[:, 1] <= ya + radius) & (b[:, 3] >= ya - radius))
+            offs.append(offs[-1][-1] + np.cumsum(np.bincount(rows, minlength=len(xa))))
+            items.append(cols.astype(np.int64))
+        return np.concatenate(offs), (np.concatenate(items) if items else np.zeros(0, np.int64))
+
 
 @nb.njit(cache=True, nogil=True)
 def _bucket(ix0, iy0, ix1, iy1, nx, ny):

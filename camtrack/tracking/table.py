@@ -375,10 +375,7 @@ class SliceLegality:
         # the exact test (the compiled kernel) by bisection along each column, shapely where
         # it is within DELTA of a decision
         uk, kidx = np.unique(ks, return_inverse=True)
-        near = [self._exact.view_edges_near(k) for k in uk]
-        offs = np.zeros(len(uk) + 1, dtype=np.int64)
-        offs[1:] = np.cumsum([len(a) for a in near])
-        items = np.concatenate(near).astype(np.int64)
+        offs, items = self._exact.view_edges_near_many(uk)
         n_tested = np.zeros(1, dtype=np.int64)
         amb = bisect_cones(open_, ok, out, tr.xy[ks, 0], tr.xy[ks, 1], tr.theta[ks], phi_p, sp.l, self._width,
                            self._exact.view_grid, kidx.astype(np.int64), offs, items, n_tested)

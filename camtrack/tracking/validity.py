@@ -201,9 +201,12 @@ class ExactChecker:
         c = (lo + hi) / 2
         return self.view_grid.near(float(c[0]), float(c[1]), self._reach + float(np.hypot(*(hi - lo))) / 2)
 
-    def view_edges_near(self, k: int) -> np.ndarray:
-        """Indices of the view-blocking edges a cone at slice ``k`` can meet (cached)."""
-        return self._view_local(int(k))
+    def view_edges_near_many(self, ks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The view-blocking edges that cones at slices ``ks`` (K,) can meet, as CSR lists
+        ``(offs, items)``: slice ``ks[q]``'s are ``items[offs[q]:offs[q + 1]]``, the same
+        edges in the same order as the kernels' per-slice lists."""
+        txy = self.space.trajectory.xy[np.asarray(ks, dtype=np.int64)]
+        return self.view_grid.near_many(txy[:, 0], txy[:, 1], self._reach)
 
     def codes(self, k: int | np.ndarray, phi: np.ndarray, l: np.ndarray) -> np.ndarray:
         """The same codes as :meth:`compute`, decided by the compiled kernels.
