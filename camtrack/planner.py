@@ -36,6 +36,7 @@ from camtrack.tracking import (
     smooth_path,
 )
 from camtrack.tracking.framing import frame
+from camtrack.tracking.relax import relax_motion, smoothest_within
 from camtrack.tracking.smoothing import smooth_motion
 from camtrack.tracking.proof import proved_search
 
@@ -96,7 +97,7 @@ def _postprocess(scene: Scene, trajectory: TargetTrajectory, problem: TrackingPr
     target = np.column_stack([trajectory.xy[:m], trajectory.theta[:m]])
     smoothed = 0
     if ok and params.smooth_motion and m > 2:
-        sm = smooth_motion(scene, t, target, phi, l, params)
+        sm = relax_motion(scene, t, target, smooth_motion(scene, t, target, phi, l, params), params)
         cam_xy, phi, l, smoothed = sm.xy, sm.phi, sm.l, sm.smoothed_samples
     else:
         cam_xy = problem.space.camera_xy(np.arange(m), phi, l)
@@ -277,4 +278,5 @@ def warm_up() -> float:
     for planner in PLANNERS:
         plan_tour(scene, planner=planner)
         plan_tour(scene, planner=planner, waypoints=np.array([[40.0, 30.0], [20.0, 30.0], [20.0, 50.0]]))
+    smoothest_within(np.zeros((3, 2)), np.zeros(3), 0.0, 1)  # the relaxation's kernel, if no tour above needed it
     return (time.perf_counter() - t0) * 1e3

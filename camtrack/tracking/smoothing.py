@@ -46,8 +46,8 @@ from camtrack.scene import Scene
 from camtrack.validate.cone import cone_interval_violations
 from camtrack.validate.motion import Motion, capsule_violations, range_interval_violations, speed_interval_violations
 
-__all__ = ["LEVELS", "PASSES", "RANGE_MARGIN", "SIGMAS_S", "SmoothMotion", "camera_interval_failures", "gaussian",
-           "relative", "smooth_motion"]
+__all__ = ["LEVELS", "PASSES", "RANGE_MARGIN", "SIGMAS_S", "IntervalProver", "SmoothMotion", "camera_interval_failures",
+           "clamped_to_ranges", "gaussian", "relative", "smooth_motion"]
 
 #: Widths (s) of the Gaussian tried, smallest first.
 SIGMAS_S = (1.0, 1.5, 2.0, 3.0, 4.0)
@@ -117,8 +117,8 @@ def relative(xy: np.ndarray, target: np.ndarray, phi_branch: np.ndarray) -> tupl
     return phi_branch + wrap_angle(geom - phi_branch), np.hypot(d[:, 0], d[:, 1])
 
 
-def _clamped(xy: np.ndarray, target: np.ndarray, phi_branch: np.ndarray, p: Params
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def clamped_to_ranges(xy: np.ndarray, target: np.ndarray, phi_branch: np.ndarray, p: Params
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``xy`` put back into the distance and direction ranges: (xy, phi, l)."""
     phi, l = relative(xy, target, phi_branch)
     dl = RANGE_MARGIN * (p.l_max - p.l_min)
@@ -132,9 +132,9 @@ def smoothed(raw: np.ndarray, target: np.ndarray, phi_raw: np.ndarray, p: Params
     """``raw`` (N, 2) filtered by a Gaussian of ``sigma_s`` seconds and put back into the
     ranges; then :data:`RECLAMP` times filtered by half that width and put back again, so the
     kinks the clamp leaves (where the guide turns sharply) are smoothed too."""
-    xy = _clamped(gaussian(raw, sigma_s / p.time_step), target, phi_raw, p)[0]
+    xy = clamped_to_ranges(gaussian(raw, sigma_s / p.time_step), target, phi_raw, p)[0]
     for _ in range(RECLAMP):
-        xy = _clamped(gaussian(xy, 0.5 * sigma_s / p.time_step), target, phi_raw, p)[0]
+        xy = clamped_to_ranges(gaussian(xy, 0.5 * sigma_s / p.time_step), target, phi_raw, p)[0]
     return xy
 
 
@@ -164,7 +164,7 @@ def _candidate(paths: np.ndarray, w: np.ndarray, target: np.ndarray, phi_raw: np
         frac = (pos - j)[:, None]
         idx = np.nonzero(moved)[0]
         blend = paths[j, idx] + frac * (paths[j + 1, idx] - paths[j, idx])
-        xy[moved], phi[moved], l[moved] = _clamped(blend, target[moved], phi_raw[moved], p)
+        xy[moved], phi[moved], l[moved] = clamped_to_ranges(blend, target[moved], phi_raw[moved], p)
     return xy, phi, l
 
 
@@ -202,14 +202,16 @@ def _subset(mo: Motion, k: np.ndarray) -> Motion:
     return Motion(*(getattr(mo, f.name)[k] for f in fields(Motion)))
 
 
-class _Prover:
+class IntervalProver:
     """The prove step's checks, remembering each interval's answer for the end positions it
     was checked at, so a round re-checks only the intervals whose ends moved since."""
 
-    def __init__(self, scene: Scene, t: np.ndarray, target: np.ndarray, p: Params) -> None:
+    def __init__(self, scene: Scene, t: np.ndarray, target: np.ndarray, p: Params, *,
+                 seen: np.ndarray | None = None) -> None:
         self.scene, self.t, self.target, self.p = scene, t, target, p
         n = len(t)
-        self.seen = np.full((n, 2), np.nan)
+        # positions whose intervals are known to pass (none: every interval is checked once)
+        self.seen = np.full((n, 2), np.nan) if seen is None else np.array(seen, dtype=float)
         self.bad = np.zeros(max(n - 1, 0), dtype=bool)
         self.checked = 0
 
@@ -287,7 +289,7 @@ def smooth_motion(scene: Scene, t: np.ndarray, target: np.ndarray, phi: np.ndarr
     paths = _paths(raw, target, phi, params, sigma_s)
     reach = max(1, int(round(BLEND_S / dt)))
     step = LEVELS[1] - LEVELS[0]
-    prover = _Prover(scene, t, target, params)
+    prover = IntervalProver(scene, t, target, params)
     cap = np.ones(n)
     cap[0] = 0.0
     passes = 0
