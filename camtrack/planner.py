@@ -36,9 +36,10 @@ from camtrack.tracking import (
     smooth_path,
 )
 from camtrack.tracking.framing import frame
+from camtrack.tracking.proof import proved_search
 from camtrack.tracking.relax import relax_motion, smoothest_within
 from camtrack.tracking.smoothing import smooth_motion
-from camtrack.tracking.proof import proved_search
+from camtrack.tracking.workers import planning
 
 __all__ = ["DEFAULT_PLANNER", "PLANNERS", "guide_stopped", "legality_mode", "plan_tour", "track", "warm_up"]
 
@@ -137,8 +138,9 @@ def track(
     problem = TrackingProblem.build(scene, trajectory, params, weights, legality=mode)
     stop = Termination.of(deadline)
     memo: dict = {}
-    res, proof = proved_search(problem, lambda fb: _search(problem, planner, start, stop, progress, fb, memo),
-                               start=start, deadline=stop)
+    with planning():  # the search may use an idle core (camtrack.tracking.workers)
+        res, proof = proved_search(problem, lambda fb: _search(problem, planner, start, stop, progress, fb, memo),
+                                   start=start, deadline=stop)
     t1 = time.perf_counter()
     phi, l = res.phi, res.l
     replaced = 0

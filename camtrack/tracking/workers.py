@@ -4,19 +4,22 @@ The kernels release the GIL, so on the 2 cores of a small machine a plan's legal
 tables take about 0.6 of their serial time when two threads fill them, and the optimal
 planner's DP of one block of slices runs while the next block is tabulated
 (:func:`camtrack.tracking.optimal.optimal_search`). One process-wide pool serves every
-plan; a task in it never waits for another task in it, so it cannot deadlock.
+plan; work goes to it only when a core would be idle otherwise (:func:`planning` counts
+the plans being made: in a loaded service the planning workers already use the cores),
+and a task in it never waits for another task in it, so it cannot deadlock.
 """
 
 from __future__ import annotations
 
 import os
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import contextmanager
 
 import numpy as np
 
-__all__ = ["MIN_COLUMNS", "TABLE_THREADS", "beside", "columns_in_parallel"]
+__all__ = ["MIN_COLUMNS", "TABLE_THREADS", "beside", "columns_in_parallel", "planning"]
 
 #: Threads a plan uses at once (``CAMTRACK_TABLE_THREADS``; default: the machine's cores,
 #: at most 4); 1 does everything in the calling thread.
@@ -25,33 +28,67 @@ TABLE_THREADS = max(1, int(os.environ.get("CAMTRACK_TABLE_THREADS", min(4, os.cp
 MIN_COLUMNS = 256
 _POOL: ThreadPoolExecutor | None = None
 _POOL_LOCK = threading.Lock()
+_busy = 0  # tasks in the pool, queued or running (under _POOL_LOCK)
+_active = 0  # plans being made in this process, each in its own thread (under _POOL_LOCK)
 
 
-def _pool() -> ThreadPoolExecutor:
-    global _POOL
+@contextmanager
+def planning() -> Iterator[None]:
+    """Mark the calling thread as making a plan while the block runs: the pool is used only
+    while plans and pool tasks together leave a core idle (:data:`TABLE_THREADS`), so a
+    service whose planning workers already fill the cores plans each in one thread."""
+    global _active
     with _POOL_LOCK:
+        _active += 1
+    try:
+        yield
+    finally:
+        with _POOL_LOCK:
+            _active -= 1
+
+
+def _done(_: Future) -> None:
+    global _busy
+    with _POOL_LOCK:
+        _busy -= 1
+
+
+def _submit_if_idle(fn: Callable, *args) -> Future | None:
+    """``fn(*args)`` in the pool if one of its threads is idle, else None: a busy pool (other
+    plans of a loaded service use it) never makes a plan wait for a thread; the caller does
+    the work itself."""
+    global _POOL, _busy
+    with _POOL_LOCK:
+        if TABLE_THREADS <= 1 or max(_active, 1) + _busy >= TABLE_THREADS:
+            return None
         if _POOL is None:
-            _POOL = ThreadPoolExecutor(max(1, TABLE_THREADS - 1), thread_name_prefix="camtrack-plan")
-        return _POOL
+            _POOL = ThreadPoolExecutor(TABLE_THREADS - 1, thread_name_prefix="camtrack-plan")
+        _busy += 1
+    f = _POOL.submit(fn, *args)
+    f.add_done_callback(_done)
+    return f
 
 
 def beside(fn: Callable, *args) -> Future:
-    """Run ``fn(*args)`` in the pool (in this thread, done, with one thread), so that the
-    caller can work meanwhile; ``fn`` must not wait for the pool itself."""
-    if TABLE_THREADS <= 1:
-        f: Future = Future()
-        try:
-            f.set_result(fn(*args))
-        except BaseException as e:  # noqa: BLE001 - handed back through the future
-            f.set_exception(e)
+    """Run ``fn(*args)`` in the pool so that the caller can work meanwhile, or now in this
+    thread (the future done) when no pool thread is idle; ``fn`` must not wait for the
+    pool itself."""
+    f = _submit_if_idle(fn, *args)
+    if f is not None:
         return f
-    return _pool().submit(fn, *args)
+    f = Future()
+    try:
+        f.set_result(fn(*args))
+    except BaseException as e:  # noqa: BLE001 - handed back through the future
+        f.set_exception(e)
+    return f
 
 
 def columns_in_parallel(fn: Callable[[np.ndarray, np.ndarray], np.ndarray], ks: np.ndarray,
                         iis: np.ndarray) -> np.ndarray:
     """``fn(ks, iis)`` computed in up to :data:`TABLE_THREADS` contiguous parts at once, the
-    calling thread taking the first; the same rows, in order, as one call.
+    calling thread taking the first and any part no idle pool thread takes; the same rows,
+    in order, as one call.
 
     Parameters
     ----------
@@ -64,7 +101,9 @@ def columns_in_parallel(fn: Callable[[np.ndarray, np.ndarray], np.ndarray], ks: 
     if parts <= 1:
         return fn(ks, iis)
     cuts = np.linspace(0, len(ks), parts + 1).astype(np.int64)
-    pool = _pool()
-    futures = [pool.submit(fn, ks[a:b], iis[a:b]) for a, b in zip(cuts[1:-1], cuts[2:])]
-    first = fn(ks[:cuts[1]], iis[:cuts[1]])
-    return np.concatenate([first] + [f.result() for f in futures])
+    spans = list(zip(cuts[1:-1], cuts[2:]))
+    futures = [_submit_if_idle(fn, ks[a:b], iis[a:b]) for a, b in spans]
+    rows = [fn(ks[:cuts[1]], iis[:cuts[1]])]
+    for f, (a, b) in zip(futures, spans):
+        rows.append(fn(ks[a:b], iis[a:b]) if f is None else f.result())
+    return np.concatenate(rows)
