@@ -26,6 +26,7 @@ from camtrack.quality import motion_quality
 from camtrack.scene import Scene
 from camtrack.termination import Termination
 from camtrack.tracking import (
+    Resume,
     SearchFailure,
     SearchResult,
     TargetTrajectory,
@@ -72,8 +73,9 @@ def legality_mode(params: Params, planner: str) -> str:
 def _search(problem: TrackingProblem, planner: str, start: tuple[float, float] | None, deadline: Termination,
             progress: Callable[[float], None] | None, forbidden: Forbidden | None, memo: dict) -> SearchResult:
     """One search of ``problem`` by ``planner``, skipping ``forbidden`` moves. ``memo`` carries
-    what later searches of the same problem reuse (the beam planner's BFP reference) and
-    ``beam_widenings``, the most the beam planner widened its band."""
+    what later searches of the same problem reuse (the beam planner's BFP reference, the
+    optimal planner's cost-to-come before the blocks a newly forbidden move leaves alone)
+    and ``beam_widenings``, the most the beam planner widened its band."""
     if planner == "bfp":
         return best_first_search(problem, start=start, queue=problem.params.queue, deadline=deadline,
                                  progress=progress, forbidden=forbidden)
@@ -83,7 +85,8 @@ def _search(problem: TrackingProblem, planner: str, start: tuple[float, float] |
         memo["references"] = out.references
         memo["beam_widenings"] = max(memo.get("beam_widenings", 0), out.widened)
         return out.result
-    return optimal_search(problem, start=start, deadline=deadline, progress=progress, forbidden=forbidden)
+    return optimal_search(problem, start=start, deadline=deadline, progress=progress, forbidden=forbidden,
+                          resume=memo.setdefault("resume", Resume()))
 
 
 def _postprocess(scene: Scene, trajectory: TargetTrajectory, problem: TrackingProblem, phi: np.ndarray,

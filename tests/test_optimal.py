@@ -231,3 +231,42 @@ def test_a_huge_view_distance_range_costs_no_more_than_the_map():
     plan = camtrack.plan_tour(scene, params=params, planner="optimal", deadline=time.monotonic() + 60)
     assert plan.status in ("ok", "infeasible")
     assert rss_mb() - before < 1000
+
+
+def _forbid(keys: np.ndarray) -> "Forbidden":
+    from camtrack.kernels.steps import Forbidden
+
+    keys = np.unique(np.asarray(keys, dtype=np.int64))
+    return Forbidden(keys, np.full(len(keys), 3, dtype=np.int64))
+
+
+@pytest.mark.parametrize("sid", ["paper-fig4", "museum"])
+def test_a_resumed_search_is_a_full_search_with_less_work(sid):
+    """A second search with more forbidden moves, resumed from the first's saved
+    cost-to-come, returns the path a search from slice 1 returns, having done less work;
+    forbidding moves early in the tour restarts it from the start."""
+    from camtrack.tracking import Resume
+    from camtrack.tracking.proof import StepProver
+
+    scene = bundled_scene(sid)
+    params = camtrack.defaults.scene_defaults(scene)
+    plan = plan_tour(scene, weights=Weights(distance=0, direction=100), params=replace(params, smooth_motion=False))
+    traj = TargetTrajectory(plan.t, plan.target[:, :2], plan.target[:, 2])
+    problem = TrackingProblem.build(scene, traj, params, Weights(distance=0, direction=100), legality="table")
+    memo = Resume()
+    first = optimal_search(problem, resume=memo, block=16)
+    keys = StepProver(problem, None).keys(first.phi, first.l)
+    late = _forbid(keys[[len(keys) * 3 // 4, len(keys) * 3 // 4 + 5]])
+    resumed = optimal_search(problem, forbidden=late, resume=memo, block=16)
+    fresh = optimal_search(problem, forbidden=late, block=16)
+    assert resumed.status == fresh.status == "ok"
+    np.testing.assert_array_equal(resumed.phi, fresh.phi)
+    np.testing.assert_array_equal(resumed.l, fresh.l)
+    assert not np.array_equal(fresh.phi, first.phi) or not np.array_equal(fresh.l, first.l)  # the ban mattered
+    assert resumed.expanded < 0.5 * fresh.expanded  # a quarter of the tour searched again
+    # more bans, now early: from the start again, still the full search's path
+    early = _forbid(np.concatenate([late.keys, keys[[3]]]))
+    again = optimal_search(problem, forbidden=early, resume=memo, block=16)
+    full = optimal_search(problem, forbidden=early, block=16)
+    np.testing.assert_array_equal(again.phi, full.phi)
+    assert again.expanded == full.expanded

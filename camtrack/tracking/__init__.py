@@ -19,7 +19,7 @@ legality, cost, the problem bundle, the planners and post-processing.
 from camtrack.tracking.beam import BeamOptions, BeamResult, beam_search
 from camtrack.tracking.bfp import QUEUES, best_first_search
 from camtrack.tracking.cost import CostModel
-from camtrack.tracking.optimal import optimal_search
+from camtrack.tracking.optimal import Resume, optimal_search
 from camtrack.tracking.postprocess import smooth_path, view_angles
 from camtrack.tracking.problem import LEGALITY_MODES, TrackingProblem
 from camtrack.tracking.result import SearchFailure, SearchResult, failure_message
@@ -38,6 +38,7 @@ __all__ = [
     "ExactChecker",
     "MotionChecker",
     "Reason",
+    "Resume",
     "SearchFailure",
     "SearchResult",
     "SliceLegality",

@@ -43,6 +43,14 @@ come a block of slices at a time. Backpointers are stored as ``int8`` move codes
 ``(N, n_phi, n_l)`` (8,000 x 73 x 17 = 10 MB). The path is traced back from the cheapest
 node of the last slice. Work and memory are linear in the number of time steps.
 
+Proof rounds
+------------
+When the path's proof between samples forbids moves and the search runs again
+(:func:`camtrack.tracking.proof.proved_search`), the slices before the earliest newly
+forbidden move have the same cost-to-come as before: :class:`Resume` keeps the
+cost-to-come before every block and the back pointers, and the next search restarts at
+the block of that move, with the plan a search from slice 1 would give.
+
 The start
 ---------
 A given start ``(phi, l)`` may be off the grid; its successors are the grid nodes around
@@ -56,6 +64,7 @@ which keeps the comparison fair.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -68,10 +77,47 @@ from camtrack.tracking.space import NEIGHBOUR_OFFSETS, TrackingSpace
 from camtrack.tracking.validity import REASONS, Reason, ValidityChecker, reason_counts
 from camtrack.tracking.workers import beside
 
-__all__ = ["optimal_search"]
+__all__ = ["Resume", "optimal_search"]
 
 _DI = NEIGHBOUR_OFFSETS[:, 0]
 _DJ = NEIGHBOUR_OFFSETS[:, 1]
+
+
+@dataclass
+class Resume:
+    """What a search leaves for the next search of the same problem with more forbidden
+    moves (the proof rounds of :func:`camtrack.tracking.proof.proved_search`).
+
+    A move forbidden at step ``k`` changes the cost-to-come of slices ``k + 1`` on only, so
+    the next search restarts at the block holding slice ``k + 1`` of the earliest newly
+    forbidden move, from the cost-to-come saved before it; the slices before keep their
+    back pointers. The plan is the one a search from slice 1 gives.
+
+    Attributes
+    ----------
+    key : tuple
+        What the saved state depends on (the start and the block size).
+    before : list of ndarray, each shape (n_phi * n_l,)
+        ``before[b]``: the cost-to-come of the slice before block ``b``.
+    back : ndarray of int8, shape (N, n_phi * n_l)
+    keys : ndarray of int64
+        The forbidden moves the last search honoured.
+    """
+
+    key: tuple = ()
+    before: list = field(default_factory=list)
+    back: np.ndarray | None = None
+    keys: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+
+    def first_block(self, key: tuple, forbidden: Forbidden, block: int, slice_size: int) -> int:
+        """The block to restart at (0: from the start)."""
+        if self.key != key or self.back is None or not np.isin(self.keys, forbidden.keys).all():
+            return 0
+        new = np.setdiff1d(forbidden.keys, self.keys, assume_unique=True)
+        if len(new) == 0:
+            return len(self.before) - 1
+        k = int(new.min() // (9 * (slice_size + 1)))  # the step of the earliest new one (kernels.steps.step_key)
+        return min(k // block, len(self.before) - 1)  # the block of slice k + 1: (k + 1 - 1) // block
 
 
 def optimal_search(
@@ -82,6 +128,7 @@ def optimal_search(
     progress: Callable[[float], None] | None = None,
     block: int | None = None,
     forbidden: Forbidden | None = None,
+    resume: Resume | None = None,
 ) -> SearchResult:
     """Minimum-cost tracking path over BFP's grid, by forward dynamic programming.
 
@@ -104,6 +151,10 @@ def optimal_search(
     forbidden : Forbidden, optional
         Moves not to take (:class:`camtrack.kernels.steps.Forbidden`, from
         :mod:`camtrack.tracking.proof`).
+    resume : Resume, optional
+        Filled by this search; the next search of the same problem given it (with more
+        forbidden moves) recomputes only the blocks from the earliest newly forbidden move
+        on. ``expanded`` and ``generated`` then count the work done.
 
     Returns
     -------
@@ -135,15 +186,26 @@ def optimal_search(
         return SearchResult("ok", np.array([first[0]]), np.array([first[1]]), 0, 1)
     phi_s, l_s = (float(start[0]), float(start[1])) if start is not None else (None, None)  # None: the trace finds it
 
-    back = np.zeros((n_t, n), dtype=np.int8)
     counts = np.array([0, 1], dtype=np.int64)  # reachable nodes processed, transitions evaluated
-    k_done = 0  # last slice whose cost-to-come is known
     fb = no_forbidden() if forbidden is None else forbidden
+    memo = resume if resume is not None else Resume()
+    key = (None if start is None else (float(start[0]), float(start[1])), block, n_t, n)
+    b_first = memo.first_block(key, fb, block, n)
+    if b_first == 0:
+        memo.key, memo.before, memo.back = key, [c_prev.copy()], np.zeros((n_t, n), dtype=np.int8)
+    else:
+        del memo.before[b_first + 1:]
+        c_prev = memo.before[b_first].copy()
+    memo.keys = fb.keys.copy()
+    back = memo.back
     args = (problem.track, problem.limits, problem.search_costs, start is not None, sx, sy, back, counts, fb)
     stop = Termination.of(deadline)
     starts = list(range(1, n_t, block))
-    tables = checker.slice_tables(1, min(1 + block, n_t))
-    for b, k0 in enumerate(starts):
+    k_done = starts[b_first] - 1 if b_first < len(starts) else n_t - 1  # last slice whose cost-to-come is known
+    if b_first < len(starts):
+        tables = checker.slice_tables(starts[b_first], min(starts[b_first] + block, n_t))
+    for b in range(b_first, len(starts)):
+        k0 = starts[b]
         reason = stop.reason()
         if reason is not None:
             return _partial(space, reason, back, c_prev, k_done, phi_s, l_s, None, counts)
@@ -157,6 +219,7 @@ def optimal_search(
             rc = _reasons_at(space, checker, reached, np.isfinite(c_prev))
             return _partial(space, "infeasible", back, c_prev, reached - 1, phi_s, l_s, rc, counts)
         k_done = k1 - 1
+        memo.before.append(c_prev.copy())
         if progress is not None:
             progress(k_done / (n_t - 1))
     phi, l = _trace(space, back, int(np.argmin(c_prev)), n_t - 1, phi_s, l_s)
