@@ -70,7 +70,7 @@ def test_relaxation_lowers_the_acceleration_and_proves_what_it_moves(sid, case):
     reach = relax.PASSES * (int(round(relax.REACH_S / p.time_step)) + 1)
     hard = np.zeros(len(sm.xy), dtype=bool)
     hard[1:-1] = accelerations(sm.xy, p.time_step) > p.acceleration_bound
-    near = np.convolve(hard, np.ones(2 * reach + 1), mode="same") > 0
+    near = np.convolve(hard, np.ones(2 * reach + 1))[reach:reach + len(hard)] > 0
     assert not np.any(moved & ~near)
     p95 = lambda xy: np.percentile(accelerations(xy, p.time_step), 95)  # noqa: E731
     assert p95(out.xy) < p95(sm.xy)
@@ -154,3 +154,13 @@ def test_warm_up_loads_every_kernel_a_default_plan_uses():
     assert "NEW []" in out.stdout, out.stdout
     loaded = int(out.stdout.split("LOADED")[1])
     assert loaded >= 15, out.stdout  # the entry kernels are there to be watched (helpers are compiled into them)
+
+
+def test_hard_turns_of_a_short_tour():
+    """A tour shorter than the reach around a hard turn: every sample is near it."""
+    from camtrack.params import Params
+
+    p = Params(v_max=1.0, dt=0.5)
+    xy = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])  # 4 m/s^2 turns
+    assert near_hard_turns(xy, p).tolist() == [True, True, True, True]
+    assert not near_hard_turns(np.column_stack([np.arange(4.0) * 0.1, np.zeros(4)]), p).any()

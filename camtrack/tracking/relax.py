@@ -5,8 +5,9 @@ a corner, a wall hides the guide), the stage falls back to the search's samples,
 grid steps accelerate hard: in small rooms the 95th-percentile acceleration stayed at 0.5
 to 3 v_max while the fully smoothed path has 0.1 to 0.6. This stage moves the samples
 within :data:`REACH_S` of one accelerating more than ``a_max`` (nothing else), without
-leaving the legal region, in :data:`PASSES` passes of three steps (each pass from the last
-one's motion, whose clearances are new):
+leaving the legal region, in passes of three steps (each pass from the last one's motion,
+whose clearances are new; at most :data:`PASSES`, until the 95th percentile is within
+``a_max``):
 
 1. **Clearances.** For every interval ``(k, k + 1)`` of the proved trajectory ``q``: the
    distance ``c_k`` from the convex hull of its two visibility cones to the view-blocking
@@ -61,8 +62,8 @@ REACH_S = 1.0
 LIMIT = 0.8
 #: Solves at most (each after fixing the ends of the intervals the last one failed on).
 ROUNDS = 6
-#: Passes of clearances, minimisation and proof.
-PASSES = 3
+#: Most passes of clearances, minimisation and proof.
+PASSES = 8
 
 
 def clearance_radii(scene: Scene, target: np.ndarray, xy: np.ndarray, p: Params,
@@ -116,8 +117,7 @@ def near_hard_turns(xy: np.ndarray, p: Params) -> np.ndarray:
     hard = np.zeros(n, dtype=bool)
     hard[1:-1] = accelerations(xy, p.time_step) > p.acceleration_bound
     reach = max(1, int(round(REACH_S / p.time_step)))
-    near = np.convolve(hard.astype(np.int64), np.ones(2 * reach + 1, dtype=np.int64), mode="same") > 0
-    return near
+    return np.convolve(hard.astype(np.int64), np.ones(2 * reach + 1, dtype=np.int64))[reach:reach + n] > 0
 
 
 def range_radii(phi: np.ndarray, l: np.ndarray, p: Params) -> np.ndarray:
@@ -165,14 +165,22 @@ def smoothest_within(q: np.ndarray, r: np.ndarray, limit: float = 0.0, iteration
 
 
 def relax_motion(scene: Scene, t: np.ndarray, target: np.ndarray, sm: SmoothMotion, p: Params) -> SmoothMotion:
-    """:func:`relax_once` repeated :data:`PASSES` times (each from the last one's motion, whose
-    clearances are new), or until a pass changes nothing."""
+    """:func:`relax_once` repeated (each pass from the last one's motion, whose clearances are
+    new) until the 95th-percentile acceleration is within ``a_max``, a pass changes
+    nothing, or :data:`PASSES` passes ran."""
     for _ in range(PASSES):
+        if _p95(sm.xy, p) <= p.acceleration_bound:
+            break
         out = relax_once(scene, t, target, sm, p)
         if out is sm:
             break
         sm = out
     return sm
+
+
+def _p95(xy: np.ndarray, p: Params) -> float:
+    acc = accelerations(xy, p.time_step)
+    return float(np.percentile(acc, 95)) if len(acc) else 0.0
 
 
 def relax_once(scene: Scene, t: np.ndarray, target: np.ndarray, sm: SmoothMotion, p: Params) -> SmoothMotion:
@@ -220,7 +228,7 @@ def relax_once(scene: Scene, t: np.ndarray, target: np.ndarray, sm: SmoothMotion
         r[bad + 1] = 0.0
     else:
         return sm
-    if np.percentile(accelerations(xy, p.time_step), 95) > np.percentile(accelerations(q, p.time_step), 95):
+    if _p95(xy, p) > _p95(q, p):
         return sm
     weight = np.where(moved, np.maximum(sm.weight, 1e-9), sm.weight)
     return SmoothMotion(xy, phi, l, weight, sm.sigma_s, sm.passes)
