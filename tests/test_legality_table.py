@@ -60,7 +60,7 @@ def test_table_equals_compute_on_random_scenes(seed, n_obs):
 def test_slice_table_is_lazy_and_exact():
     scene, traj = random_problem(7, n_obstacles=8)
     space = TrackingSpace(traj, SMALL)
-    chk = TableChecker(scene, space, block=8)
+    chk = TableChecker(scene, space, block=8, share=False)
     phi, l = space.slice_configs()
     tab = chk.slice_table(5)
     assert chk.slices_known() == list(range(5, 5 + 8))  # the block asked for, not all
@@ -106,7 +106,7 @@ def test_tables_filled_by_several_threads_are_one_threads(sid, monkeypatch):
         monkeypatch.setattr(W, "TABLE_THREADS", threads)
         monkeypatch.setattr(W, "MIN_COLUMNS", 16)
         seen.clear()
-        chk = TableChecker(scene, space, block=64)
+        chk = TableChecker(scene, space, block=64, share=False)
         codes = np.concatenate([chk.slice_tables(k, min(k + 64, space.n_t)) for k in range(0, space.n_t, 64)])
         out[threads] = (codes, chk.counts.evaluated, chk.counts.ambiguous, len(seen))
     (a, ev_a, amb_a, n_a), (b, ev_b, amb_b, n_b) = out[1], out[3]
@@ -170,3 +170,27 @@ def test_the_compiled_distance_field_is_shapelys_to_the_bit(sid) -> None:
     want[which] = np.minimum(dist, cap)
     np.testing.assert_array_equal(got.ravel(), want)
     assert (got < cap).any() and (got == cap).any()
+
+
+def test_plans_of_one_legality_share_their_tables(monkeypatch):
+    """A second checker of the same scene, guide poses, grid and legality parameters finds
+    the first one's tables (the page replanning a tour with new weights tabulates
+    nothing); another camera radius is another legality; the store keeps to its bytes."""
+    import camtrack.tracking.table as T
+
+    monkeypatch.setattr(T, "_TABLES", type(T._TABLES)())
+    scene, traj = random_problem(11, n_obstacles=8)
+    space = TrackingSpace(traj, SMALL)
+    first = TableChecker(scene, space)
+    a = first.slice_tables(0, space.n_t)
+    assert first.counts.evaluated > 0
+    again = TableChecker(scene, TrackingSpace(traj, SMALL))
+    np.testing.assert_array_equal(again.slice_tables(0, space.n_t), a)
+    assert again.counts.evaluated == 0  # nothing tabulated a second time
+    other = TableChecker(scene, TrackingSpace(traj, replace(SMALL, camera_radius=SMALL.camera_radius * 2)))
+    assert other.columns_known() == 0
+    np.testing.assert_array_equal(other.slice_tables(0, space.n_t), SliceLegality(scene, other.space).codes(
+        np.arange(space.n_t)))
+    monkeypatch.setattr(T, "TABLES_BYTES", a.nbytes + 1)  # room for about one
+    TableChecker(scene, TrackingSpace(traj, replace(SMALL, must_see_width=SMALL.must_see_width / 2)))
+    assert len(T._TABLES) == 1

@@ -165,3 +165,28 @@ def test_out_of_rounds_the_proved_prefix_is_kept_and_the_answer_says_why():
     assert res.status == "infeasible" and stats.rounds == 1 and stats.forbidden >= 1
     assert "1 search rounds" in res.failure.message and res.failure.reasons["collision"] == 1
     assert len(res.phi) == res.failure.time_index and not step_codes(problem, res.phi, res.l).any()
+
+
+def test_proofs_of_one_problem_share_their_verdicts(monkeypatch):
+    """A second proved search of the same problem and start (the page replanning with new
+    weights) finds the first's move verdicts and checks nothing again, to the same path;
+    another speed bound is another store."""
+    import camtrack.tracking.proof as P
+
+    monkeypatch.setattr(P, "_VERDICTS", type(P._VERDICTS)())
+    scene, traj, params, w = _pin_problem()
+
+    def run(p, weights):
+        problem = TrackingProblem.build(scene, traj, p, weights, legality="table")
+        return proved_search(problem, lambda fb: optimal_search(problem, forbidden=fb))
+
+    first, s1 = run(params, w)
+    assert s1.rounds >= 2 and s1.proved > 0  # the pin forced a re-search
+    again, s2 = run(params, w)
+    np.testing.assert_array_equal(again.phi, first.phi)
+    np.testing.assert_array_equal(again.l, first.l)
+    assert s2.proved == 0 and s2.rounds == s1.rounds
+    other, s3 = run(params, Weights(direction=100, movement=100))  # new weights: the same verdicts
+    assert s3.proved < s1.proved
+    _, s4 = run(replace(params, v_max=params.v_max * 1.5), w)
+    assert s4.proved > 0 and len(P._VERDICTS) == 2

@@ -34,6 +34,9 @@ are proved, never every generated move.
 
 from __future__ import annotations
 
+import hashlib
+import threading
+from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -44,12 +47,14 @@ from camtrack.kernels.steps import Forbidden, step_keys
 from camtrack.termination import Termination
 from camtrack.tracking.problem import TrackingProblem
 from camtrack.tracking.result import SearchResult, search_failure
+from camtrack.tracking.table import legality_key
 from camtrack.tracking.validity import REASONS
 from camtrack.validate.cone import cone_interval_violations
 from camtrack.validate.motion import (Motion, capsule_violations, range_interval_violations,
                                       speed_interval_violations)
 
-__all__ = ["AROUND_FROM_ROUND", "MAX_ROUNDS", "ProofStats", "StepProver", "move_codes", "proved_search", "revert_unproved", "step_codes"]
+__all__ = ["AROUND_FROM_ROUND", "MAX_ROUNDS", "VERDICT_PROBLEMS", "ProofStats", "StepProver", "move_codes", "proved_search",
+           "revert_unproved", "shared_verdicts", "step_codes"]
 
 #: Most searches of one plan (the first and its re-runs) before the proof gives up.
 MAX_ROUNDS = 256
@@ -88,7 +93,7 @@ class ProofStats:
     forbidden : int
         Moves forbidden.
     proved : int
-        Distinct steps checked exactly.
+        Distinct steps checked exactly by this search (others' verdicts reused: not counted).
     """
 
     rounds: int = 0
@@ -166,14 +171,23 @@ class StepProver:
     stop : Termination, optional
         Checked between chunks of :data:`PROOF_CHUNK` moves: once it says stop, the moves
         not proved yet get the verdict :data:`NOT_PROVED` (and are not remembered).
+    known : dict, optional
+        Verdicts so far, by move key, filled as it proves (default: its own;
+        :func:`shared_verdicts`: those of every plan of the same problem and start).
+
+    Attributes
+    ----------
+    checked : int
+        Moves this prover checked exactly.
     """
 
     def __init__(self, problem: TrackingProblem, start: tuple[float, float] | None,
-                 stop: Termination | None = None) -> None:
+                 stop: Termination | None = None, known: dict[int, int] | None = None) -> None:
         self.problem = problem
         self.start = start
         self.stop = Termination.of(stop)
-        self.known: dict[int, int] = {}
+        self.known: dict[int, int] = {} if known is None else known
+        self.checked = 0
 
     def cells(self, phi: np.ndarray, l: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Grid indices (i, j) of a grid path's samples (sample 0 of a given start: its
@@ -221,6 +235,7 @@ class StepProver:
                 c = slice(a, a + PROOF_CHUNK)
                 got = move_codes(self.problem, k[idx][c], phi0[c], l0[c], space.phi[i1[idx][c]], space.l[j1[idx][c]])
                 self.known.update(zip(keys[idx][c].tolist(), got.tolist()))
+                self.checked += len(got)
         return keys, np.fromiter((self.known.get(q, NOT_PROVED) for q in keys.tolist()), dtype=np.int64,
                                  count=len(keys))
 
@@ -253,6 +268,34 @@ class StepProver:
         return self.prove(k[inside], i0[inside], j0[inside], i1[inside], j1[inside])
 
 
+#: Problems whose move verdicts are kept for later plans (the page's live tuning replans one
+#: tour with new weights: a move's verdict does not depend on them).
+VERDICT_PROBLEMS = 16
+_VERDICTS: OrderedDict[bytes, dict[int, int]] = OrderedDict()
+_VERDICTS_LOCK = threading.Lock()
+
+
+def shared_verdicts(problem: TrackingProblem, start: tuple[float, float] | None) -> dict[int, int]:
+    """The move verdicts every plan of this problem's legality (:func:`legality_key`), speed
+    bound and start shares (the least recently used of more than :data:`VERDICT_PROBLEMS`
+    dropped). A move's verdict is a fact of the geometry: plans that write the same key
+    write the same value."""
+    p = problem.params
+    h = hashlib.blake2b(legality_key(problem.scene, problem.space), digest_size=20)
+    h.update(np.array([p.v_max, problem.space.dt, np.nan if start is None else start[0],
+                       np.nan if start is None else start[1]]).tobytes())
+    key = h.digest()
+    with _VERDICTS_LOCK:
+        found = _VERDICTS.get(key)
+        if found is None:
+            found = _VERDICTS[key] = {}
+            while len(_VERDICTS) > VERDICT_PROBLEMS:
+                _VERDICTS.popitem(last=False)
+        else:
+            _VERDICTS.move_to_end(key)
+        return found
+
+
 def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None], SearchResult], *,
                   start: tuple[float, float] | None = None, deadline: Termination | None = None,
                   max_rounds: int = MAX_ROUNDS) -> tuple[SearchResult, ProofStats]:
@@ -279,7 +322,7 @@ def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None],
     ProofStats
     """
     stop = Termination.of(deadline)
-    prover = StepProver(problem, start, stop)
+    prover = StepProver(problem, start, stop, shared_verdicts(problem, start))
     banned: dict[int, int] = {}
     stats = ProofStats()
     expanded = generated = 0
@@ -292,7 +335,7 @@ def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None],
         keys, codes = prover.path(res.phi, res.l)
         bad = np.nonzero(codes)[0]
         res = replace(res, expanded=expanded, generated=generated)
-        stats.proved = len(prover.known)
+        stats.proved = prover.checked
         if (codes == NOT_PROVED).any():  # stopped while proving: the proved prefix
             return _stopped(problem, res, int(bad[0]), stop.reason() or "timeout"), stats
         if len(bad) == 0:
@@ -304,7 +347,7 @@ def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None],
             near_keys, near_codes = prover.around(res.phi, res.l, bad)
             fails = near_codes != 0
             banned.update(zip(near_keys[fails].tolist(), near_codes[fails].tolist()))
-        stats.proved = len(prover.known)
+        stats.proved = prover.checked
         stats.forbidden = len(banned)
         why = stop.reason() or ("rounds" if stats.rounds >= max_rounds else None)
         if why is not None and res.status == "infeasible":

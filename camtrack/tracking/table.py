@@ -46,6 +46,7 @@ replanning on one scene pays the preprocessing once.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import threading
 from collections import OrderedDict
@@ -62,7 +63,8 @@ from camtrack.tracking.space import TrackingSpace
 from camtrack.tracking.validity import ExactChecker, Reason
 from camtrack.tracking.workers import columns_in_parallel
 
-__all__ = ["OUTSIDE_BAND", "ClearanceRaster", "SliceLegality", "TableChecker", "clearance_raster", "default_cell"]
+__all__ = ["OUTSIDE_BAND", "TABLES_BYTES", "ClearanceRaster", "SliceLegality", "TableChecker", "clearance_raster", "default_cell",
+           "legality_key", "shared_tables"]
 
 # Codes of the per-cell verdict rasters.
 _AMBIGUOUS = np.uint8(0)
@@ -388,6 +390,56 @@ class SliceLegality:
             out[bi[occ], bj[occ]] = Reason.OCCLUSION
 
 
+@dataclass(frozen=True, eq=False)
+class _Tables:
+    """The slice tables of one legality: codes (n_t, n_phi, n_l), tabulated columns
+    (n_t, n_phi), and the lock their readers and writers take."""
+
+    codes: np.ndarray
+    known: np.ndarray
+    lock: threading.Lock
+
+    @classmethod
+    def empty(cls, space: TrackingSpace) -> _Tables:
+        return cls(np.full((space.n_t, space.n_phi, space.n_l), OUTSIDE_BAND, dtype=np.uint8),
+                   np.zeros((space.n_t, space.n_phi), dtype=bool), threading.Lock())
+
+
+#: Bytes of slice tables kept for later plans of the same legality (the page's live tuning
+#: replans one tour with new weights: its tables do not change).
+TABLES_BYTES = 64 * 2**20
+_TABLES: OrderedDict[bytes, _Tables] = OrderedDict()
+_TABLES_LOCK = threading.Lock()
+
+
+def legality_key(scene: Scene, space: TrackingSpace) -> bytes:
+    """What a slice table's codes depend on: the scene, the guide's poses, the grid and the
+    parameters of the legality checks (the camera radius, the must-see width, the ranges)."""
+    p, tr = space.params, space.trajectory
+    h = hashlib.blake2b(scene.sha256.encode(), digest_size=20)
+    for a in (tr.xy, tr.theta, space.phi, space.l):
+        h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    h.update(np.array([p.camera_radius, p.must_see_width, p.phi0, p.phi_half_range, p.l_min, p.l_max]).tobytes())
+    return h.digest()
+
+
+def shared_tables(scene: Scene, space: TrackingSpace) -> _Tables:
+    """The slice tables of this legality, shared by every plan that has it (the least recently
+    used dropped beyond :data:`TABLES_BYTES`, the newest always kept)."""
+    key = legality_key(scene, space)
+    with _TABLES_LOCK:
+        found = _TABLES.get(key)
+        if found is not None:
+            _TABLES.move_to_end(key)
+            return found
+        found = _TABLES[key] = _Tables.empty(space)
+        total = sum(t.codes.nbytes + t.known.nbytes for t in _TABLES.values())
+        while total > TABLES_BYTES and len(_TABLES) > 1:
+            _, old = _TABLES.popitem(last=False)
+            total -= old.codes.nbytes + old.known.nbytes
+        return found
+
+
 class TableChecker:
     """Legality looked up in slice tables, computed lazily a block of slices at a time.
 
@@ -402,19 +454,23 @@ class TableChecker:
     space : TrackingSpace
     block : int
         Slices tabulated together when a missing slice is asked for.
+    share : bool
+        Use (and fill) the tables every plan of the same legality shares
+        (:func:`shared_tables`); False: tables of this checker's own.
     """
 
     mode = "table"
     tabulated = True
 
-    def __init__(self, scene: Scene, space: TrackingSpace, *, block: int = 8) -> None:
+    def __init__(self, scene: Scene, space: TrackingSpace, *, block: int = 8, share: bool = True) -> None:
         self.exact = ExactChecker(scene, space)
         self.space = space
         self.block = max(1, int(block))
         self._slicer: SliceLegality | None = None
-        # codes of all slices, OUTSIDE_BAND where a column is not tabulated yet
-        self._codes = np.full((space.n_t, space.n_phi, space.n_l), OUTSIDE_BAND, dtype=np.uint8)
-        self._known = np.zeros((space.n_t, space.n_phi), dtype=bool)  # the tabulated columns
+        # codes of all slices (OUTSIDE_BAND where a column is not tabulated yet) and the
+        # tabulated columns: shared by the plans of the same legality (shared_tables)
+        tables = shared_tables(scene, space) if share else _Tables.empty(space)
+        self._codes, self._known, self._lock = tables.codes, tables.known, tables.lock
         self.counts = self.exact.counts
 
     # the interface, delegated to the exact checker for configurations off the tables
@@ -444,25 +500,31 @@ class TableChecker:
         The first request for a slice computes it and the next ``block - 1`` slices not
         yet known in one vectorised batch.
         """
-        if not self._known[k].all():
+        with self._lock:
+            done = bool(self._known[k].all())
+        if not done:
             k1 = min(k + self.block, self.space.n_t)
             self._fill(k, k1, None)
-        return self._codes[k].reshape(-1)
+        with self._lock:
+            return self._codes[k].reshape(-1).copy()
 
     def slices_known(self) -> list[int]:
         """The slices tabulated in full so far, in order."""
-        return [int(k) for k in np.nonzero(self._known.all(axis=1))[0]]
+        with self._lock:
+            return [int(k) for k in np.nonzero(self._known.all(axis=1))[0]]
 
     def columns_known(self) -> int:
         """How many (slice, direction) columns are tabulated so far."""
-        return int(self._known.sum())
+        with self._lock:
+            return int(self._known.sum())
 
     def slice_tables(self, k0: int, k1: int) -> np.ndarray:
         """Reason codes of slices ``k0 .. k1 - 1``, shape (k1 - k0, n_phi * n_l), uint8."""
         if k1 <= k0:
             return np.zeros((0, self.space.slice_size), dtype=np.uint8)
         self._fill(k0, k1, None)
-        return self._codes[k0:k1].reshape(k1 - k0, -1).copy()
+        with self._lock:
+            return self._codes[k0:k1].reshape(k1 - k0, -1).copy()
 
     def band_tables(self, k0: int, k1: int, columns: np.ndarray) -> np.ndarray:
         """Slice tables restricted to a band: codes of the columns ``columns`` (computed
@@ -483,12 +545,14 @@ class TableChecker:
             return np.zeros((0, self.space.slice_size), dtype=np.uint8)
         columns = np.asarray(columns, dtype=bool)
         self._fill(k0, k1, columns)
-        out = np.where(columns[:, :, None], self._codes[k0:k1], OUTSIDE_BAND)
+        with self._lock:
+            out = np.where(columns[:, :, None], self._codes[k0:k1], OUTSIDE_BAND)
         return out.reshape(k1 - k0, -1)
 
     def _fill(self, k0: int, k1: int, columns: np.ndarray | None) -> None:
         """Tabulate the columns of slices ``k0 .. k1 - 1`` not known yet (all, or those in ``columns``)."""
-        need = ~self._known[k0:k1]
+        with self._lock:
+            need = ~self._known[k0:k1]
         if columns is not None:
             need &= columns
         bk, bi = np.nonzero(need)
@@ -499,5 +563,6 @@ class TableChecker:
         ks = bk + k0
         codes = columns_in_parallel(self._slicer.ray_codes, ks, bi)
         self.counts.add(evaluated=codes.size)
-        self._codes[ks, bi] = codes
-        self._known[ks, bi] = True
+        with self._lock:  # another plan of the same legality may have written them meanwhile: the same codes
+            self._codes[ks, bi] = codes
+            self._known[ks, bi] = True
