@@ -53,8 +53,8 @@ from camtrack.validate.cone import cone_interval_violations
 from camtrack.validate.motion import (Motion, capsule_violations, range_interval_violations,
                                       speed_interval_violations)
 
-__all__ = ["AROUND_FROM_ROUND", "MAX_ROUNDS", "VERDICT_PROBLEMS", "ProofStats", "StepProver", "move_codes", "proved_search",
-           "revert_unproved", "shared_verdicts", "step_codes"]
+__all__ = ["AROUND_FROM_ROUND", "MAX_ROUNDS", "VERDICT_PROBLEMS", "ProofStats", "StepProver", "move_codes",
+           "proved_search", "revert_unproved", "shared_verdicts", "step_codes"]
 
 #: Most searches of one plan (the first and its re-runs) before the proof gives up.
 MAX_ROUNDS = 256

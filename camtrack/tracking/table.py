@@ -63,8 +63,8 @@ from camtrack.tracking.space import TrackingSpace
 from camtrack.tracking.validity import ExactChecker, Reason
 from camtrack.tracking.workers import columns_in_parallel
 
-__all__ = ["OUTSIDE_BAND", "TABLES_BYTES", "ClearanceRaster", "SliceLegality", "TableChecker", "clearance_raster", "default_cell",
-           "legality_key", "shared_tables"]
+__all__ = ["OUTSIDE_BAND", "TABLES_BYTES", "ClearanceRaster", "SliceLegality", "TableChecker", "clearance_raster",
+           "default_cell", "legality_key", "shared_tables"]
 
 # Codes of the per-cell verdict rasters.
 _AMBIGUOUS = np.uint8(0)
