@@ -6,7 +6,9 @@ throughput: by ``scene_id`` with one client and with ``--concurrency`` clients, 
 same scene **inline** (one client; the service finds it again by its content hash, target
 p50 <= 30 ms, p95 <= 50 ms). Latency is measured from sending the request to having parsed
 the JSON answer. Also reported: the library's own planning time (``stats.planning_ms``), so
-the API's overhead is the difference, and
+the API's overhead is the difference; a phase of **new weights** on every request (a user
+dragging the page's slider: the tour's tables and move verdicts are shared between its
+plans, the search and post-processing are not); and
 
 - **in-service against in-process planning**: the same request planned in this process
   (``PlanRequest.run``, the scene prepared, as the service prepares it) against the
@@ -56,17 +58,27 @@ def pct(xs: list[float], q: float) -> float:
     return xs[lo] + (xs[hi] - xs[lo]) * (k - lo)
 
 
-async def run_phase(base: str, body: dict, n: int, concurrency: int) -> dict:
+def tuning(i: int, n: int) -> dict:
+    """The ``i``-th of ``n`` requests of a user dragging the page's distance/direction slider:
+    the scene's tour, each request with other weights (its tables and proofs are shared)."""
+    x = i / max(n - 1, 1)
+    return {"time": 1000.0, "direction": round(100.0 * (1 - x), 3), "distance": round(100.0 * x, 3), "movement": 10.0}
+
+
+async def run_phase(base: str, body: dict, n: int, concurrency: int, vary: bool = False) -> dict:
+    """``n`` POSTs of ``body`` (``vary``: with the weights of :func:`tuning` instead, one
+    per request) from ``concurrency`` clients."""
     lat: list[float] = []
     planning: list[float] = []
     codes: dict[int, int] = {}
     todo = iter(range(n))
 
     async def worker(client: httpx.AsyncClient) -> None:
-        for _ in todo:
+        for i in todo:
+            doc_in = {**body, "weights": tuning(i, n)} if vary else body
             while True:
                 t0 = time.perf_counter()
-                r = await client.post("/api/plans", json=body)
+                r = await client.post("/api/plans", json=doc_in)
                 doc = r.json()
                 dt = time.perf_counter() - t0
                 codes[r.status_code] = codes.get(r.status_code, 0) + 1
@@ -180,6 +192,8 @@ def main() -> None:
             if args.concurrency > 1:
                 phases.append(asyncio.run(run_phase(base, body, args.n, args.concurrency)))
                 phases[-1]["body"] = "scene_id"
+            phases.append(asyncio.run(run_phase(base, body, args.n, 1, vary=True)))
+            phases[-1]["body"] = "new weights"
         finally:
             proc.terminate()
             proc.wait(10)

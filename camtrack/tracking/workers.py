@@ -54,9 +54,9 @@ def _done(_: Future) -> None:
 
 
 def _submit_if_idle(fn: Callable, *args) -> Future | None:
-    """``fn(*args)`` in the pool if one of its threads is idle, else None: a busy pool (other
-    plans of a loaded service use it) never makes a plan wait for a thread; the caller does
-    the work itself."""
+    """``fn(*args)`` in the pool while the plans being made and the pool's tasks leave a core
+    of :data:`TABLE_THREADS` idle, else None: a busy machine (other plans of a loaded
+    service) never makes a plan wait for a thread; the caller does the work itself."""
     global _POOL, _busy
     with _POOL_LOCK:
         if TABLE_THREADS <= 1 or max(_active, 1) + _busy >= TABLE_THREADS:
