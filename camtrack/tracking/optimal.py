@@ -119,6 +119,19 @@ class Resume:
         k = int(new.min() // (9 * (slice_size + 1)))  # the step of the earliest new one (kernels.steps.step_key)
         return min(k // block, len(self.before) - 1)  # the block of slice k + 1: (k + 1 - 1) // block
 
+    def begin(self, key: tuple, c_start: np.ndarray, forbidden: Forbidden, block: int) -> tuple[int, np.ndarray]:
+        """Set up a search with ``forbidden`` moves: (the block it starts at, the cost-to-come
+        before it). ``key`` = (start phi, start l, block, n_t, slice size); ``c_start`` is
+        slice 0's cost-to-come."""
+        n_t, n = key[3], key[4]
+        b = self.first_block(key, forbidden, block, n)
+        if b == 0:
+            self.key, self.before, self.back = key, [c_start.copy()], np.zeros((n_t, n), dtype=np.int8)
+        else:
+            del self.before[b + 1:]
+        self.keys = forbidden.keys.copy()
+        return b, self.before[b].copy()
+
 
 def optimal_search(
     problem: TrackingProblem,
@@ -189,14 +202,7 @@ def optimal_search(
     counts = np.array([0, 1], dtype=np.int64)  # reachable nodes processed, transitions evaluated
     fb = no_forbidden() if forbidden is None else forbidden
     memo = resume if resume is not None else Resume()
-    key = (None if start is None else (float(start[0]), float(start[1])), block, n_t, n)
-    b_first = memo.first_block(key, fb, block, n)
-    if b_first == 0:
-        memo.key, memo.before, memo.back = key, [c_prev.copy()], np.zeros((n_t, n), dtype=np.int8)
-    else:
-        del memo.before[b_first + 1:]
-        c_prev = memo.before[b_first].copy()
-    memo.keys = fb.keys.copy()
+    b_first, c_prev = memo.begin((phi_s, l_s, block, n_t, n), c_prev, fb, block)
     back = memo.back
     args = (problem.track, problem.limits, problem.search_costs, start is not None, sx, sy, back, counts, fb)
     stop = Termination.of(deadline)
