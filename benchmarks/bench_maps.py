@@ -24,6 +24,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from _real_maps import MAPS, load, tour  # noqa: E402
 
 import camtrack  # noqa: E402
+from camtrack.planner import forget_shared_work  # noqa: E402
 
 TARGET_MEDIAN_MS = 200.0
 TARGET_WORST_MS = 2000.0
@@ -37,6 +38,7 @@ def bench_map(name: str, runs: int) -> dict:
         scene = load(name)
         imports.append((time.perf_counter() - t0) * 1e3)
         wps = tour(scene)
+        forget_shared_work()  # every run does all its work
         t0 = time.perf_counter()
         plan = camtrack.plan_tour(scene, waypoints=wps)
         plans.append((time.perf_counter() - t0) * 1e3)

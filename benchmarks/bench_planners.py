@@ -29,7 +29,7 @@ import numpy as np
 
 from camtrack.bundled import bundled_scene
 from camtrack.params import Params, Weights
-from camtrack.planner import plan_tour
+from camtrack.planner import forget_shared_work, plan_tour
 from camtrack.scene import Scene
 
 OUT = Path(__file__).resolve().parent / "results"
@@ -99,6 +99,7 @@ def run_case(name, scene, wps, params, weights, repeats, paper=None) -> dict:
         plan_tour(scene, waypoints=wps, weights=weights, params=params, planner=planner)  # warm caches
         times, trk, post, guide = [], [], [], []
         for _ in range(repeats):
+            forget_shared_work()  # every run does all its work (a new tour's first plan)
             plan = plan_tour(scene, waypoints=wps, weights=weights, params=params, planner=planner)
             s = plan.stats
             times.append(s.planning_ms)

@@ -34,7 +34,7 @@ import numpy as np
 from camtrack.bundled import bundled_scene, bundled_scenes
 from camtrack.defaults import scene_defaults
 from camtrack.params import Params, Weights
-from camtrack.planner import DEFAULT_PLANNER, plan_tour
+from camtrack.planner import DEFAULT_PLANNER, forget_shared_work, plan_tour
 from camtrack.scene import Scene
 from camtrack.validate import validate_plan
 
@@ -61,6 +61,7 @@ def base_params(scene: Scene) -> tuple[Params, str]:
 
 def row(scene: Scene, case: str, config: str, params: Params, source: str) -> dict:
     p = replace(params, **CONFIGS[config])
+    forget_shared_work()  # the planning time of a tour's first plan
     t0 = time.perf_counter()
     plan = plan_tour(scene, weights=CASES[case], params=p, planner=PLANNER[config] or DEFAULT_PLANNER)
     ms = (time.perf_counter() - t0) * 1e3

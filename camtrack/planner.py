@@ -37,12 +37,14 @@ from camtrack.tracking import (
     smooth_path,
 )
 from camtrack.tracking.framing import frame
-from camtrack.tracking.proof import proved_search
+from camtrack.tracking.proof import forget_shared_verdicts, proved_search
 from camtrack.tracking.relax import relax_motion, smoothest_within
 from camtrack.tracking.smoothing import smooth_motion
+from camtrack.tracking.table import forget_shared_tables
 from camtrack.tracking.workers import planning
 
-__all__ = ["DEFAULT_PLANNER", "PLANNERS", "guide_stopped", "legality_mode", "plan_tour", "track", "warm_up"]
+__all__ = ["DEFAULT_PLANNER", "PLANNERS", "forget_shared_work", "guide_stopped", "legality_mode", "plan_tour", "track",
+           "warm_up"]
 
 #: The tracking planners.
 PLANNERS = ("beam", "bfp", "optimal")
@@ -265,6 +267,14 @@ def plan_tour(
     stats = replace(stats, guide_ms=(t1 - t0) * 1e3, planning_ms=(t_end - t0) * 1e3)
     return Plan(res.status, planner, scene.name, scene.sha256, wps, weights, resolved, guide.t[:m].copy(),
                 target, camera, stats, res.failure)
+
+
+def forget_shared_work() -> None:
+    """Drop the slice tables and move verdicts plans of one tour share
+    (:func:`camtrack.tracking.table.shared_tables`, :func:`camtrack.tracking.proof.shared_verdicts`),
+    so that the next plan does all its work: what the benchmarks time."""
+    forget_shared_tables()
+    forget_shared_verdicts()
 
 
 def warm_up() -> float:

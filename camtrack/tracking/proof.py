@@ -54,7 +54,7 @@ from camtrack.validate.motion import (Motion, capsule_violations, range_interval
                                       speed_interval_violations)
 
 __all__ = ["AROUND_FROM_ROUND", "MAX_ROUNDS", "VERDICT_PROBLEMS", "ProofStats", "StepProver", "move_codes",
-           "proved_search", "revert_unproved", "shared_verdicts", "step_codes"]
+           "forget_shared_verdicts", "proved_search", "revert_unproved", "shared_verdicts", "step_codes"]
 
 #: Most searches of one plan (the first and its re-runs) before the proof gives up.
 MAX_ROUNDS = 256
@@ -294,6 +294,12 @@ def shared_verdicts(problem: TrackingProblem, start: tuple[float, float] | None)
         else:
             _VERDICTS.move_to_end(key)
         return found
+
+
+def forget_shared_verdicts() -> None:
+    """Drop every shared move verdict (benchmarks measure a plan's whole work with it)."""
+    with _VERDICTS_LOCK:
+        _VERDICTS.clear()
 
 
 def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None], SearchResult], *,

@@ -64,7 +64,7 @@ from camtrack.tracking.validity import ExactChecker, Reason
 from camtrack.tracking.workers import columns_in_parallel
 
 __all__ = ["OUTSIDE_BAND", "TABLES_BYTES", "ClearanceRaster", "SliceLegality", "TableChecker", "clearance_raster",
-           "default_cell", "legality_key", "shared_tables"]
+           "default_cell", "forget_shared_tables", "legality_key", "shared_tables"]
 
 # Codes of the per-cell verdict rasters.
 _AMBIGUOUS = np.uint8(0)
@@ -438,6 +438,12 @@ def shared_tables(scene: Scene, space: TrackingSpace) -> _Tables:
             _, old = _TABLES.popitem(last=False)
             total -= old.codes.nbytes + old.known.nbytes
         return found
+
+
+def forget_shared_tables() -> None:
+    """Drop every shared slice table (benchmarks measure a plan's whole work with it)."""
+    with _TABLES_LOCK:
+        _TABLES.clear()
 
 
 class TableChecker:
