@@ -40,7 +40,6 @@ def test_plans_that_fill_the_cores_plan_in_their_own_threads(monkeypatch):
     seen: set = set()
     with W.planning(), W.planning():
         out = W.columns_in_parallel(_rows(seen), ks, iis)
-        assert W.beside(lambda: threading.get_ident()).result() == threading.get_ident()
     np.testing.assert_array_equal(out[:, 0], ks * 10)
     assert seen == {threading.get_ident()}
 
@@ -51,7 +50,8 @@ def test_a_busy_pool_never_makes_a_plan_wait(monkeypatch):
     monkeypatch.setattr(W, "TABLE_THREADS", 2)
     monkeypatch.setattr(W, "MIN_COLUMNS", 4)
     release = threading.Event()
-    held = W.beside(release.wait, 5.0)
+    held = W._submit_if_idle(release.wait, 5.0)  # noqa: SLF001 - the pool's one thread, held
+    assert held is not None
     try:
         seen: set = set()
         t0 = time.perf_counter()

@@ -75,7 +75,6 @@ from camtrack.tracking.problem import TrackingProblem
 from camtrack.tracking.result import SearchResult, search_failure
 from camtrack.tracking.space import NEIGHBOUR_OFFSETS, TrackingSpace
 from camtrack.tracking.validity import REASONS, Reason, ValidityChecker, reason_counts
-from camtrack.tracking.workers import beside
 
 __all__ = ["Resume", "optimal_search"]
 
@@ -208,19 +207,12 @@ def optimal_search(
     stop = Termination.of(deadline)
     starts = list(range(1, n_t, block))
     k_done = starts[b_first] - 1 if b_first < len(starts) else n_t - 1  # last slice whose cost-to-come is known
-    if b_first < len(starts):
-        tables = checker.slice_tables(starts[b_first], min(starts[b_first] + block, n_t))
-    for b in range(b_first, len(starts)):
-        k0 = starts[b]
+    for k0 in starts[b_first:]:
         reason = stop.reason()
         if reason is not None:
             return _partial(space, reason, back, c_prev, k_done, phi_s, l_s, None, counts)
         k1 = min(k0 + block, n_t)
-        # this block's DP runs beside the next block's tables (both compiled, without the GIL)
-        step = beside(dp_block, k0, k1, c_prev, tables, *args)
-        if b + 1 < len(starts):
-            tables = checker.slice_tables(k1, min(k1 + block, n_t))
-        reached = step.result()
+        reached = dp_block(k0, k1, c_prev, checker.slice_tables(k0, k1), *args)
         if reached < k1:
             rc = _reasons_at(space, checker, reached, np.isfinite(c_prev))
             return _partial(space, "infeasible", back, c_prev, reached - 1, phi_s, l_s, rc, counts)

@@ -63,7 +63,7 @@ LIMIT = 0.8
 #: Solves at most (each after fixing the ends of the intervals the last one failed on).
 ROUNDS = 6
 #: Most passes of clearances, minimisation and proof.
-PASSES = 8
+PASSES = 5
 
 
 def clearance_radii(scene: Scene, target: np.ndarray, xy: np.ndarray, p: Params,

@@ -1,12 +1,12 @@
-"""The threads a plan's compiled work is spread over (slice tables, the DP beside them).
+"""The threads a plan's compiled work is spread over: its slice legality tables, in parts.
 
 The kernels release the GIL, so on the 2 cores of a small machine a plan's legality
-tables take about 0.6 of their serial time when two threads fill them, and the optimal
-planner's DP of one block of slices runs while the next block is tabulated
-(:func:`camtrack.tracking.optimal.optimal_search`). One process-wide pool serves every
-plan; work goes to it only when a core would be idle otherwise (:func:`planning` counts
-the plans being made: in a loaded service the planning workers already use the cores),
-and a task in it never waits for another task in it, so it cannot deadlock.
+tables take about 0.6 of their serial time when two threads fill them. (Running the
+optimal planner's DP of one block beside the next block's tables gained nothing more in
+A/B runs: the DP is the smaller part.) One process-wide pool serves every plan; work goes
+to it only when a core would be idle otherwise (:func:`planning` counts the plans being
+made: in a loaded service the planning workers already use the cores), and a task in it
+never waits for another task in it, so it cannot deadlock.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-__all__ = ["MIN_COLUMNS", "TABLE_THREADS", "beside", "columns_in_parallel", "planning"]
+__all__ = ["MIN_COLUMNS", "TABLE_THREADS", "columns_in_parallel", "planning"]
 
 #: Threads a plan uses at once (``CAMTRACK_TABLE_THREADS``; default: the machine's cores,
 #: at most 4); 1 does everything in the calling thread.
@@ -66,21 +66,6 @@ def _submit_if_idle(fn: Callable, *args) -> Future | None:
         _busy += 1
     f = _POOL.submit(fn, *args)
     f.add_done_callback(_done)
-    return f
-
-
-def beside(fn: Callable, *args) -> Future:
-    """Run ``fn(*args)`` in the pool so that the caller can work meanwhile, or now in this
-    thread (the future done) when no pool thread is idle; ``fn`` must not wait for the
-    pool itself."""
-    f = _submit_if_idle(fn, *args)
-    if f is not None:
-        return f
-    f = Future()
-    try:
-        f.set_result(fn(*args))
-    except BaseException as e:  # noqa: BLE001 - handed back through the future
-        f.set_exception(e)
     return f
 
 
