@@ -90,6 +90,9 @@ def test_beam_plans_the_corridor_and_says_infeasible_only_with_the_optimum():
 
 
 def test_band_tables_are_the_full_tables_inside_the_band():
+    from camtrack.tracking.table import forget_shared_tables
+
+    forget_shared_tables()  # tables of its own: none left by other tests of this problem
     problem = _corridor_problem()
     table = problem.validity
     sp = problem.space
