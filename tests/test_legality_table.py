@@ -178,7 +178,7 @@ def test_plans_of_one_legality_share_their_tables(monkeypatch):
     nothing); another camera radius is another legality; the store keeps to its bytes."""
     import camtrack.tracking.table as T
 
-    monkeypatch.setattr(T, "_TABLES", type(T._TABLES)())
+    T.TABLES.clear()  # no tables left by other tests
     scene, traj = random_problem(11, n_obstacles=8)
     space = TrackingSpace(traj, SMALL)
     first = TableChecker(scene, space)
@@ -191,6 +191,6 @@ def test_plans_of_one_legality_share_their_tables(monkeypatch):
     assert other.columns_known() == 0
     np.testing.assert_array_equal(other.slice_tables(0, space.n_t), SliceLegality(scene, other.space).codes(
         np.arange(space.n_t)))
-    monkeypatch.setattr(T, "TABLES_BYTES", a.nbytes + 1)  # room for about one
+    monkeypatch.setattr(T.TABLES, "limit", a.nbytes + 1)  # room for about one
     TableChecker(scene, TrackingSpace(traj, replace(SMALL, must_see_width=SMALL.must_see_width / 2)))
-    assert len(T._TABLES) == 1
+    assert len(T.TABLES) == 1

@@ -167,13 +167,13 @@ def test_out_of_rounds_the_proved_prefix_is_kept_and_the_answer_says_why():
     assert len(res.phi) == res.failure.time_index and not step_codes(problem, res.phi, res.l).any()
 
 
-def test_proofs_of_one_problem_share_their_verdicts(monkeypatch):
+def test_proofs_of_one_problem_share_their_verdicts():
     """A second proved search of the same problem and start (the page replanning with new
     weights) finds the first's move verdicts and checks nothing again, to the same path;
     another speed bound is another store."""
     import camtrack.tracking.proof as P
 
-    monkeypatch.setattr(P, "_VERDICTS", type(P._VERDICTS)())
+    P.VERDICTS.clear()  # no verdicts left by other tests
     scene, traj, params, w = _pin_problem()
 
     def run(p, weights):
@@ -189,4 +189,4 @@ def test_proofs_of_one_problem_share_their_verdicts(monkeypatch):
     other, s3 = run(params, Weights(direction=100, movement=100))  # new weights: the same verdicts
     assert s3.proved < s1.proved
     _, s4 = run(replace(params, v_max=params.v_max * 1.5), w)
-    assert s4.proved > 0 and len(P._VERDICTS) == 2
+    assert s4.proved > 0 and len(P.VERDICTS) == 2

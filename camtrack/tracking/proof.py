@@ -35,8 +35,6 @@ are proved, never every generated move.
 from __future__ import annotations
 
 import hashlib
-import threading
-from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -47,13 +45,14 @@ from camtrack.kernels.steps import Forbidden, step_keys
 from camtrack.termination import Termination
 from camtrack.tracking.problem import TrackingProblem
 from camtrack.tracking.result import SearchResult, search_failure
+from camtrack.tracking.memo import SharedLRU
 from camtrack.tracking.table import legality_key
 from camtrack.tracking.validity import REASONS
 from camtrack.validate.cone import cone_interval_violations
 from camtrack.validate.motion import (Motion, capsule_violations, range_interval_violations,
                                       speed_interval_violations)
 
-__all__ = ["AROUND_FROM_ROUND", "MAX_ROUNDS", "VERDICT_PROBLEMS", "ProofStats", "StepProver", "move_codes",
+__all__ = ["AROUND_FROM_ROUND", "MAX_ROUNDS", "VERDICTS", "ProofStats", "StepProver", "move_codes",
            "forget_shared_verdicts", "proved_search", "revert_unproved", "shared_verdicts", "step_codes"]
 
 #: Most searches of one plan (the first and its re-runs) before the proof gives up.
@@ -268,38 +267,25 @@ class StepProver:
         return self.prove(k[inside], i0[inside], j0[inside], i1[inside], j1[inside])
 
 
-#: Problems whose move verdicts are kept for later plans (the page's live tuning replans one
-#: tour with new weights: a move's verdict does not depend on them).
-VERDICT_PROBLEMS = 16
-_VERDICTS: OrderedDict[bytes, dict[int, int]] = OrderedDict()
-_VERDICTS_LOCK = threading.Lock()
+#: Move verdicts kept for later plans, for at most 16 problems (the page's live tuning replans
+#: one tour with new weights: a move's verdict does not depend on them).
+VERDICTS: SharedLRU[dict[int, int]] = SharedLRU(16)
 
 
 def shared_verdicts(problem: TrackingProblem, start: tuple[float, float] | None) -> dict[int, int]:
     """The move verdicts every plan of this problem's legality (:func:`legality_key`), speed
-    bound and start shares (the least recently used of more than :data:`VERDICT_PROBLEMS`
-    dropped). A move's verdict is a fact of the geometry: plans that write the same key
-    write the same value."""
+    bound and start shares (:data:`VERDICTS`). A move's verdict is a fact of the geometry:
+    plans that write the same key write the same value."""
     p = problem.params
     h = hashlib.blake2b(legality_key(problem.scene, problem.space), digest_size=20)
     h.update(np.array([p.v_max, problem.space.dt, np.nan if start is None else start[0],
                        np.nan if start is None else start[1]]).tobytes())
-    key = h.digest()
-    with _VERDICTS_LOCK:
-        found = _VERDICTS.get(key)
-        if found is None:
-            found = _VERDICTS[key] = {}
-            while len(_VERDICTS) > VERDICT_PROBLEMS:
-                _VERDICTS.popitem(last=False)
-        else:
-            _VERDICTS.move_to_end(key)
-        return found
+    return VERDICTS.get(h.digest(), dict)
 
 
 def forget_shared_verdicts() -> None:
     """Drop every shared move verdict (benchmarks measure a plan's whole work with it)."""
-    with _VERDICTS_LOCK:
-        _VERDICTS.clear()
+    VERDICTS.clear()
 
 
 def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None], SearchResult], *,

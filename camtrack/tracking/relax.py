@@ -102,12 +102,12 @@ def clearance_radii(scene: Scene, target: np.ndarray, xy: np.ndarray, p: Params,
         c = np.minimum(c, shapely.distance(hulls, scene.view_geometry))
     clear[ks] = c
     grow = 1.0 + (p.must_see_width / 2) / p.l_min if p.l_min > 0 else np.inf
-    clear = np.where(np.isfinite(clear), np.maximum(clear, 0.0), 1e300)
+    clear = np.clip(clear, 0.0, 1e300)  # finite where nothing blocks, so that r / grow is never inf / inf
     r = np.empty(n)
     r[0] = 0.0
     r[1:-1] = np.minimum(clear[:-1], clear[1:])
     r[-1] = clear[-1]
-    return np.where(want, np.minimum(SAFETY * r / grow, 1e300), 0.0)
+    return np.where(want, SAFETY * r / grow, 0.0)
 
 
 def near_hard_turns(xy: np.ndarray, p: Params) -> np.ndarray:
@@ -167,14 +167,18 @@ def smoothest_within(q: np.ndarray, r: np.ndarray, limit: float = 0.0, iteration
 def relax_motion(scene: Scene, t: np.ndarray, target: np.ndarray, sm: SmoothMotion, p: Params) -> SmoothMotion:
     """:func:`relax_once` repeated (each pass from the last one's motion, whose clearances are
     new) until the 95th-percentile acceleration is within ``a_max``, a pass changes
-    nothing, or :data:`PASSES` passes ran."""
+    nothing or does not lower it (then that pass is dropped), or :data:`PASSES` passes ran."""
+    p95 = _p95(sm.xy, p)
     for _ in range(PASSES):
-        if _p95(sm.xy, p) <= p.acceleration_bound:
+        if p95 <= p.acceleration_bound:
             break
         out = relax_once(scene, t, target, sm, p)
         if out is sm:
             break
-        sm = out
+        p95_out = _p95(out.xy, p)
+        if p95_out > p95:  # the pass did not lower it: keep what there was
+            break
+        sm, p95 = out, p95_out
     return sm
 
 
@@ -227,8 +231,6 @@ def relax_once(scene: Scene, t: np.ndarray, target: np.ndarray, sm: SmoothMotion
         r[bad] = 0.0  # the failing intervals' ends stay where they were, and the rest is solved again
         r[bad + 1] = 0.0
     else:
-        return sm
-    if _p95(xy, p) > _p95(q, p):
         return sm
     weight = np.where(moved, np.maximum(sm.weight, 1e-9), sm.weight)
     return SmoothMotion(xy, phi, l, weight, sm.sigma_s, sm.passes)

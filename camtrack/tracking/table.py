@@ -49,7 +49,6 @@ from __future__ import annotations
 import hashlib
 import math
 import threading
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,10 +59,11 @@ from camtrack.kernels.packs import Limits
 from camtrack.kernels.raster import bisect_cones, column_prechecks, distance_field, ray_pass
 from camtrack.scene import Scene
 from camtrack.tracking.space import TrackingSpace
+from camtrack.tracking.memo import SharedLRU
 from camtrack.tracking.validity import ExactChecker, Reason
 from camtrack.tracking.workers import columns_in_parallel
 
-__all__ = ["OUTSIDE_BAND", "TABLES_BYTES", "ClearanceRaster", "SliceLegality", "TableChecker", "clearance_raster",
+__all__ = ["OUTSIDE_BAND", "RASTERS", "TABLES", "ClearanceRaster", "SliceLegality", "TableChecker", "clearance_raster",
            "default_cell", "forget_shared_tables", "legality_key", "shared_tables"]
 
 # Codes of the per-cell verdict rasters.
@@ -81,9 +81,8 @@ OUTSIDE_BAND = np.uint8(255)
 TOL = 1e-7
 
 
-_CACHE: OrderedDict = OrderedDict()
-_CACHE_SIZE = 16
-_CACHE_LOCK = threading.Lock()  # planning runs in several worker threads
+#: Clearance rasters by scene and raster parameters (planning runs in several worker threads).
+RASTERS: SharedLRU[ClearanceRaster] = SharedLRU(16)
 
 
 @dataclass(frozen=True, eq=False)
@@ -184,18 +183,8 @@ def clearance_raster(scene: Scene, kind: str, cell: float, cap: float) -> Cleara
     # Scenes whose obstacles all block both share one raster.
     same = len(scene.motion_obstacles) == len(scene.view_obstacles) == len(scene.obstacles)
     key = (scene.sha256, "both" if same else kind, round(cell, 12), round(cap, 12), tuple(scene.bounds))
-    with _CACHE_LOCK:
-        hit = _CACHE.get(key)
-        if hit is not None:
-            _CACHE.move_to_end(key)
-            return hit
     geom = scene.motion_geometry if kind == "motion" else scene.view_geometry
-    r = _build_raster(geom, scene.bounds, cell, cap)
-    with _CACHE_LOCK:
-        _CACHE[key] = r
-        while len(_CACHE) > _CACHE_SIZE:
-            _CACHE.popitem(last=False)
-    return r
+    return RASTERS.get(key, lambda: _build_raster(geom, scene.bounds, cell, cap))
 
 
 def default_cell(params, bounds) -> float:
@@ -221,10 +210,7 @@ class SliceLegality:
     ray_step : float, optional
         Spacing ``delta`` of the samples along a cone's axis (default ``4 * cell``).
 
-    Attributes
-    ----------
-    exact_tests : int
-        Configurations that needed an exact (shapely) test, collision and occlusion.
+    The work it does is counted in the exact checker's ``counts``.
     """
 
     def __init__(self, scene: Scene, space: TrackingSpace, *, exact: ExactChecker | None = None,
@@ -291,12 +277,6 @@ class SliceLegality:
         self._phi_f, self._l_f = phi_f, l_f
         self._in_range = space.in_range(phi_f, l_f)
         self._in_range_grid = self._in_range.reshape(space.n_phi, space.n_l)
-        self.exact_tests = 0
-        self._lock = threading.Lock()
-
-    def _count_tests(self, n: int) -> None:
-        with self._lock:  # ray_codes runs in several threads at once (TableChecker._fill)
-            self.exact_tests += n
 
     def codes(self, ks: np.ndarray) -> np.ndarray:
         """Reason codes of every node of slices ``ks``.
@@ -353,7 +333,6 @@ class SliceLegality:
             hit = self._exact.compute(ks[bi], phi_p[bi], sp.l[bj]) == Reason.COLLISION
             out[bi[hit], bj[hit]] = Reason.COLLISION
             ok[bi[~hit], bj[~hit]] = True
-        self._count_tests(int(n_tested[0]))
         self._exact.counts.add(evaluated=int(n_tested[0]) - n_unsure, ambiguous=n_unsure)
         if self._vr is not None and ok.any():
             self._occlusion(ks, phi_p, ok, out)
@@ -381,7 +360,6 @@ class SliceLegality:
         n_tested = np.zeros(1, dtype=np.int64)
         amb = bisect_cones(open_, ok, out, tr.xy[ks, 0], tr.xy[ks, 1], tr.theta[ks], phi_p, sp.l, self._width,
                            self._exact.view_grid, kidx.astype(np.int64), offs, items, n_tested)
-        self._count_tests(int(n_tested[0]))
         bi, bj = np.nonzero(amb)
         if len(bi):
             self._exact.counts.add(ambiguous=len(bi), evaluated=-len(bi))
@@ -405,11 +383,9 @@ class _Tables:
                    np.zeros((space.n_t, space.n_phi), dtype=bool), threading.Lock())
 
 
-#: Bytes of slice tables kept for later plans of the same legality (the page's live tuning
-#: replans one tour with new weights: its tables do not change).
-TABLES_BYTES = 64 * 2**20
-_TABLES: OrderedDict[bytes, _Tables] = OrderedDict()
-_TABLES_LOCK = threading.Lock()
+#: Slice tables kept for later plans of the same legality, at most 64 MB (the page's live
+#: tuning replans one tour with new weights: its tables do not change).
+TABLES: SharedLRU[_Tables] = SharedLRU(64 * 2**20, size=lambda t: t.codes.nbytes + t.known.nbytes)
 
 
 def legality_key(scene: Scene, space: TrackingSpace) -> bytes:
@@ -424,26 +400,13 @@ def legality_key(scene: Scene, space: TrackingSpace) -> bytes:
 
 
 def shared_tables(scene: Scene, space: TrackingSpace) -> _Tables:
-    """The slice tables of this legality, shared by every plan that has it (the least recently
-    used dropped beyond :data:`TABLES_BYTES`, the newest always kept)."""
-    key = legality_key(scene, space)
-    with _TABLES_LOCK:
-        found = _TABLES.get(key)
-        if found is not None:
-            _TABLES.move_to_end(key)
-            return found
-        found = _TABLES[key] = _Tables.empty(space)
-        total = sum(t.codes.nbytes + t.known.nbytes for t in _TABLES.values())
-        while total > TABLES_BYTES and len(_TABLES) > 1:
-            _, old = _TABLES.popitem(last=False)
-            total -= old.codes.nbytes + old.known.nbytes
-        return found
+    """The slice tables of this legality, shared by every plan that has it (:data:`TABLES`)."""
+    return TABLES.get(legality_key(scene, space), lambda: _Tables.empty(space))
 
 
 def forget_shared_tables() -> None:
     """Drop every shared slice table (benchmarks measure a plan's whole work with it)."""
-    with _TABLES_LOCK:
-        _TABLES.clear()
+    TABLES.clear()
 
 
 class TableChecker:
