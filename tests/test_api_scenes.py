@@ -159,3 +159,19 @@ def test_scene_document_round_trips(client):
     sid = client.post("/api/scenes", content=json.dumps(doc), headers={"Content-Type": "application/json"}).json()["id"]
     again = client.get(f"/api/scenes/{sid}").json()
     assert again["obstacles"] == doc["obstacles"] and again["tour"] == doc["tour"]
+
+
+@pytest.mark.parametrize("radius", [64.0, 100.0, 1e6, 5.5e161])
+def test_a_guide_too_big_for_the_bounds_stands_nowhere(client, radius):
+    """A radius no guide fits with (found by the stateful fuzzing: 5.5e161 made GEOS fail, 500):
+    up to the scene's size the whole map is forbidden and a snapped point has nowhere to go;
+    beyond it both doors answer 422 naming the radius."""
+    r = client.post("/api/scenes/paper-fig4/snap", json={"points": [[64, 64]], "guide_radius": radius})
+    area = client.get("/api/scenes/paper-fig4/standable", params={"guide_radius": radius})
+    if radius <= 128:
+        assert r.status_code == 200 and r.json()["points"] == [None]
+        rings = area.json()["forbidden"]
+        assert len(rings) == 1 and sorted(map(tuple, rings[0][0])) == [(0, 0), (0, 128), (128, 0), (128, 128)]
+    else:
+        assert r.status_code == 422 and "guide_radius" in r.text
+        assert area.status_code == 422 and "guide_radius" in area.text

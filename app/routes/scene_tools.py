@@ -61,6 +61,8 @@ def _scene(catalog: SceneCatalog, scene_id: str) -> Scene:
 def _areas(scene: Scene, radius: float) -> tuple[shapely.Geometry, shapely.Geometry]:
     """(forbidden, allowed) for a guide of ``radius``: what check_waypoints refuses, and the rest."""
     box = scene.bounds_polygon
+    if 2.0 * radius >= min(scene.width, scene.height):  # no room inside the bounds (and no huge buffers)
+        return box, shapely.Polygon()
     inner = box.buffer(-radius, join_style="mitre") if radius > 0 else box
     grown = shapely.union_all([o.geometry for o in scene.obstacles]) if scene.obstacles else shapely.Polygon()
     if radius > 0 and not grown.is_empty:
@@ -118,8 +120,7 @@ def scene_defaults_route(scene_id: SceneId, catalog: SceneCatalog = Depends(get_
 def standable(scene_id: SceneId, catalog: SceneCatalog = Depends(get_catalog),
               guide_radius: Annotated[float, Query(ge=0, le=1e6)] = 0.0) -> dict:
     scene = _scene(catalog, scene_id)
-    if guide_radius > max(scene.width, scene.height):
-        raise ServiceFieldError("guide_radius", "larger than the scene")
+    _check_radius(scene, guide_radius, "guide_radius")
     return {"guide_radius": guide_radius, "forbidden": forbidden_area(scene, guide_radius)}
 
 
@@ -127,4 +128,11 @@ def standable(scene_id: SceneId, catalog: SceneCatalog = Depends(get_catalog),
              responses={404: {"model": Message}})
 def snap(scene_id: SceneId, body: SnapIn, catalog: SceneCatalog = Depends(get_catalog)) -> dict:
     scene = _scene(catalog, scene_id)
+    _check_radius(scene, body.guide_radius, "body.guide_radius")
     return {"points": snap_points(scene, body.guide_radius, body.points)}
+
+
+def _check_radius(scene: Scene, radius: float, where: str) -> None:
+    """A radius beyond the scene's size is an error (422), the same for every door."""
+    if radius > max(scene.width, scene.height):
+        raise ServiceFieldError(where, f"{radius:g} is larger than the scene ({max(scene.width, scene.height):g})")
