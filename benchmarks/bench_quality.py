@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+import camtrack
 from camtrack.bundled import bundled_scene, bundled_scenes
 from camtrack.defaults import scene_defaults
 from camtrack.params import Params, Weights
@@ -147,6 +148,7 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--no-pictures", action="store_true")
     args = ap.parse_args(argv)
     names = [s for s in args.scenes.split(",") if s] or sorted(bundled_scenes())
+    camtrack.warm_up()  # the kernels loaded, so that the first row's time is its plan's
     rows = []
     for name in names:
         scene = bundled_scene(name)

@@ -4,7 +4,8 @@ ranges and steps for a user interface.
 The rule (also stated in ``docs/formats.md``):
 
 - A scene in **metric units** (``m``, ``cm``, ``mm``, ``km``, ``ft``, ``in``) is planned at
-  human scale: a guide of radius 0.3 m walking at 1 m/s, a camera disc of 0.2 m that moves
+  human scale: a guide of radius 0.3 m walking at 1 m/s (accelerating at most 0.5 m/s^2,
+  at rest at each waypoint), a camera disc of 0.2 m that moves
   at up to 2 m/s, 1 to 5 m behind the guide (2.5 m preferred), a 0.5 m must-see width, a
   +-30 degree view cone, 4 degree steps in tracking direction; converted to the scene's unit.
 - A **unit-less** scene (``unit``, ``cell``, ``px`` or any other unit) is planned with the
@@ -45,10 +46,12 @@ PAPER_SIDE = 128.0
 #: The human-scale set, in metres, seconds and degrees (the paper's set is :class:`Params`' defaults).
 HUMAN = {"guide_radius": 0.3, "camera_radius": 0.2, "guide_speed": 1.0, "v_max": 2.0, "must_see_width": 0.5,
          "fov_half_angle_deg": 30.0, "l_min": 1.0, "l0": 2.5, "l_max": 5.0, "dphi_deg": 4.0,
-         "waypoint_tolerance": 0.25, "max_turn_rate_deg": 60.0}
+         "waypoint_tolerance": 0.25, "max_turn_rate_deg": 60.0, "guide_accel": 0.5}
 #: Fields measured in scene units (lengths) and in scene units per second (speeds).
 LENGTHS = ("guide_radius", "camera_radius", "must_see_width", "l_min", "l0", "l_max", "waypoint_tolerance", "dp")
 SPEEDS = ("guide_speed", "v_max")
+#: Fields in scene units per second squared.
+ACCELERATIONS = ("guide_accel",)
 
 
 @dataclass(frozen=True)
@@ -91,8 +94,8 @@ def _reference(scale: Scale) -> dict[str, Any]:
     else:
         paper = Params()
         ref = {name: getattr(paper, name) for name in HUMAN}
-    for name in LENGTHS + SPEEDS:
-        if name in ref:
+    for name in LENGTHS + SPEEDS + ACCELERATIONS:
+        if ref.get(name) is not None:
             ref[name] = float(ref[name]) * scale.factor
     return ref
 

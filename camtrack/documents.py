@@ -159,7 +159,7 @@ STATS_FIELDS: dict[str, tuple[str | None, str]] = {
 }
 #: The params added after the first plan documents: optional in a plan (the default when absent).
 OPTIONAL_PARAMS = ("smooth_motion", "a_max", "framing", "frame_offset_deg", "dead_zone_deg", "omega_max_deg",
-                   "alpha_max_deg")
+                   "alpha_max_deg", "guide_accel")
 #: The stats added after the first plan documents: optional when reading (0 when absent).
 _CHOICES = {"queue": ("two_level", "single"), "legality": ("auto", "on_the_fly", "table"),
             "framing": ("centred", "lazy")}

@@ -1,7 +1,9 @@
 """The size of a plan's search, estimated from the request alone, before any search.
 
 A tour's guide path is at least as long as the straight lines between its waypoints, so
-the number of time steps is at least ``L / (guide_speed * dt)``; every step holds one
+the number of time steps is at least ``L / (guide_speed * dt)``, and with ``guide_accel``,
+at rest at every waypoint, at least each leg's least time from rest to rest
+(:func:`camtrack.guide.walk.leg_time`) over ``dt``; every step holds one
 (phi, l) slice of ``n_phi * n_l`` configurations; the planners keep about
 :data:`BYTES_PER_NODE` bytes per configuration (visited / parent / legality tables / DP
 back-pointers). :func:`check_size` refuses what passes the limits, naming the parameter to
@@ -26,6 +28,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from camtrack.errors import ParamsError
+from camtrack.guide.walk import leg_time
 from camtrack.params import Params
 from camtrack.scene import Scene
 
@@ -43,13 +46,16 @@ class SearchSize:
     Attributes
     ----------
     steps : int
-        Time steps, at least (straight lines between the waypoints).
+        Time steps, at least (straight lines between the waypoints, walked as the guide does).
     n_phi, n_l : int
         The (phi, l) grid of one time slice.
     slice_nodes, nodes : int
         Configurations per slice and in all.
     memory_bytes : int
         What the planners' arrays take, about.
+    constant_steps : int
+        Time steps at least at constant ``guide_speed`` (``steps`` without the walk's
+        stops; the same when ``guide_accel`` is null).
     """
 
     steps: int
@@ -58,6 +64,7 @@ class SearchSize:
     slice_nodes: int
     nodes: int
     memory_bytes: int
+    constant_steps: int
 
 
 @dataclass(frozen=True)
@@ -90,11 +97,15 @@ def estimate(scene: Scene, waypoints: np.ndarray, params: Params) -> SearchSize:
     SearchSize
     """
     wps = np.asarray(waypoints, dtype=float).reshape(-1, 2)
-    length = float(np.hypot(*np.diff(wps, axis=0).T).sum()) if len(wps) > 1 else 0.0
-    steps = 1 + int(math.ceil(length / (params.guide_speed * params.time_step) - 1e-9))
+    legs = np.hypot(*np.diff(wps, axis=0).T) if len(wps) > 1 else np.zeros(0)
+    dt = params.time_step
+    steps = constant = 1 + int(math.ceil(float(legs.sum()) / (params.guide_speed * dt) - 1e-9))
+    if params.guide_accel is not None and len(legs):  # at rest at every waypoint: each leg ramps up and down
+        walked = leg_time(legs[legs > 0], float(params.guide_speed), float(params.guide_accel)) / dt
+        steps = max(steps, 1 + int(min(float(np.ceil(walked - 1e-9).sum()), 1e15)))  # 1e15: at least, not inf
     n_phi, n_l = grid_shape(params)
     nodes = steps * n_phi * n_l
-    return SearchSize(steps, n_phi, n_l, n_phi * n_l, nodes, nodes * BYTES_PER_NODE)
+    return SearchSize(steps, n_phi, n_l, n_phi * n_l, nodes, nodes * BYTES_PER_NODE, constant)
 
 
 def check_size(size: SearchSize, params: Params, limits: SizeLimits = SizeLimits()) -> None:
@@ -109,6 +120,12 @@ def check_size(size: SearchSize, params: Params, limits: SizeLimits = SizeLimits
     """
     cap = min(limits.max_steps, params.max_steps)
     if size.steps > cap:
+        if params.guide_accel is not None and size.constant_steps <= cap:
+            raise ParamsError("params.guide_accel", f"the tour needs at least {size.steps} time steps walking from rest "
+                                                    f"at every waypoint with guide_accel = {params.guide_accel:g} "
+                                                    f"(dt = {params.time_step:.4g} s), more than the limit of {cap} "
+                                                    f"({size.constant_steps} at constant speed): raise guide_accel, "
+                                                    "or give fewer waypoints")
         if params.dt is None:  # dt = dp / v_max follows from the grid
             raise ParamsError("params.dphi_deg", f"the tour needs at least {size.steps} time steps at dt = dp / v_max "
                                                  f"= {params.time_step:.4g} s (from dphi_deg = {params.dphi_deg:g} and "

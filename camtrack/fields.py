@@ -42,6 +42,10 @@ PARAM_FIELDS: dict[str, tuple[str | None, str, dict[str, Any]]] = {
                                    "path.", {"gt": 0}),
     "guide_heading_deg": ("deg", "A fixed world heading for the guide (it walks sideways, as in the paper's "
                                  "figures); null lets the heading follow the path.", {}),
+    "guide_accel": ("scene units/s^2", "The guide's largest acceleration: it walks as a person does, from rest, "
+                                       "rounding the corners within its clearance and slowing for them, at rest at "
+                                       "every waypoint; null (the paper's) walks at guide_speed throughout, turning "
+                                       "at the route's vertices. Metric maps default to 0.5 m/s^2.", {"gt": 0}),
     "queue": (None, "BFP's OPEN list: two_level (the paper's: one bucket per time step, deepest first; the time "
                     "weight cannot change the order) or single (one heap on the full cost f; the time weight "
                     "trades speed for viewing quality).", {}),

@@ -92,6 +92,11 @@ class Params:
         other weights get more say.
     smoothing : bool
         Run section 3's smoothing pass.
+    guide_accel : float or None
+        The guide's largest acceleration (units/s^2): it then walks as a person does, from
+        rest, slowing to round the corners, at rest at every waypoint
+        (:mod:`camtrack.guide.walk`). ``None`` (the paper's) walks at ``guide_speed``
+        throughout, turning at the route's vertices.
     legality : {"auto", "on_the_fly", "table"}
         How BFP evaluates configuration legality (both give identical plans; ``auto`` is
         ``on_the_fly``, the faster for BFP). The optimal planner always tabulates slices.
@@ -141,6 +146,7 @@ class Params:
     waypoint_tolerance: float = 1.0
     max_turn_rate_deg: float = 20.0
     guide_heading_deg: float | None = None
+    guide_accel: float | None = None
     queue: str = "two_level"
     smoothing: bool = True
     legality: str = "auto"
@@ -212,7 +218,7 @@ class Params:
                 raise ParamsError(f"{where}.{name}", f"must be {'>= 0' if allow_zero else '> 0'}, got {v}")
 
         for n in ("dt", "guide_speed", "v_max", "must_see_width", "l_max", "dphi_deg", "dp",
-                  "waypoint_tolerance", "max_turn_rate_deg", "a_max", "omega_max_deg", "alpha_max_deg"):
+                  "waypoint_tolerance", "max_turn_rate_deg", "guide_accel", "a_max", "omega_max_deg", "alpha_max_deg"):
             pos(n)
         for n in ("guide_radius", "camera_radius", "l_min"):
             pos(n, allow_zero=True)

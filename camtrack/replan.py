@@ -117,7 +117,8 @@ def replan(
     if len(wps) == 2 and np.hypot(*(wps[1] - wps[0])) < 1e-9:
         raise ReplanError("waypoints", "the guide is already at the last waypoint: nothing left to plan")
     try:
-        guide = plan_guide(scene, wps, params, deadline=stop, initial_heading=float(g0[2]))
+        moving = (plan.target[k0, :2] - plan.target[k0 - 1, :2]) / dt if k0 > 0 else None
+        guide = plan_guide(scene, wps, params, deadline=stop, initial_heading=float(g0[2]), initial_velocity=moving)
     except SearchTimeout:
         status = stop.reason() or "timeout"
         return _join(plan, k0, status, weights, params, np.zeros((0, 3)), np.zeros((0, 6)), PlanStats(),

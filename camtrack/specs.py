@@ -57,7 +57,7 @@ class ParamSpec:
 
 
 _GROUPS = {"guide": ("guide_speed", "guide_radius", "waypoint_tolerance", "max_turn_rate_deg", "guide_heading_deg",
-                     "grid"),
+                     "guide_accel", "grid"),
            "camera": ("camera_radius", "v_max", "l_min", "l0", "l_max", "phi0_deg", "phi_range_deg", "smooth_motion",
                       "a_max"),
            "view": ("must_see_width", "fov_half_angle_deg", "framing", "frame_offset_deg", "dead_zone_deg",
@@ -121,8 +121,9 @@ def param_specs(scene: Scene) -> list[ParamSpec]:
         elif name in LENGTHS:
             kind = "optional_number" if f.default is None else "number"
             lo, hi, step = _length_range(name, float(value if value is not None else defaults.step), scale)
-        elif name == "a_max":  # an acceleration: up to 5 times the default v_max / 4 per second
-            kind, ref = "optional_number", float(defaults.acceleration_bound)
+        elif name in ("a_max", "guide_accel"):  # accelerations: up to 5 times the default (or v_max / 4 per second)
+            kind = "optional_number"
+            ref = float(value if value is not None else defaults.acceleration_bound)
             lo, hi, step = 0.0, 5.0 * ref, (0.01 / scale.metres_per_unit if scale.metric else 0.01 * scale.factor)
         elif name in SPEEDS:
             kind = "number"

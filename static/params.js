@@ -8,7 +8,7 @@ const LABELS = {
   must_see_width: "Must-see width", fov_half_angle_deg: "View cone ±", l_min: "Distance min", l0: "Distance",
   l_max: "Distance max", phi0_deg: "Direction", phi_range_deg: "Direction range", dphi_deg: "Direction step",
   dp: "Distance step", grid: "Guide grid", waypoint_tolerance: "Waypoint tol.", max_turn_rate_deg: "Turn rate",
-  guide_heading_deg: "Fixed heading", queue: "BFP queue", smoothing: "Smoothing", legality: "Legality",
+  guide_heading_deg: "Fixed heading", guide_accel: "Guide accel.", queue: "BFP queue", smoothing: "Smoothing", legality: "Legality",
   max_steps: "Max steps", dt: "Time step", time: "Time", direction: "Direction", distance: "Distance",
   movement: "Movement",
 };

@@ -495,13 +495,14 @@ def test_tours_by_url_save_and_share(browser, server: LiveServer) -> None:
 
 
 def test_an_infeasible_tour_offers_its_suggestion_and_applying_it_plans_ok(browser, server: LiveServer) -> None:
-    """A camera radius of 3 m makes the museum tour infeasible; the failure's verified
-    suggestion is a button, and clicking it applies the change and plans ok."""
+    """A camera radius of 6 m makes the museum tour infeasible (the walking guide, slowing at
+    its corners, is filmed with 3 m); the failure's verified suggestion is a button, and
+    clicking it applies the change and plans ok."""
     page, console = open_page(browser, server)
     choose_scene(page, "museum")
     assert page.is_hidden("#apply-fix")
     before = plan_id(page)
-    page.fill("#n-camera_radius", "3")
+    page.fill("#n-camera_radius", "6")
     page.press("#n-camera_radius", "Enter")
     settled(page, f"window.__camtrack.plan && window.__camtrack.planId !== {json.dumps(before)}"
                   " && window.__camtrack.plan.status === 'infeasible'")
@@ -512,6 +513,7 @@ def test_an_infeasible_tour_offers_its_suggestion_and_applying_it_plans_ok(brows
     settled(page, f"window.__camtrack.plan && window.__camtrack.planId !== {json.dumps(before)}")
     plan = page.evaluate("window.__camtrack.plan")
     assert plan["status"] == "ok" and plan["params"][sug["param"]] == sug["value"]
-    assert plan["params"]["camera_radius"] == 3 and page.is_hidden("#apply-fix")
+    assert plan["params"]["camera_radius"] == (sug["value"] if sug["param"] == "camera_radius" else 6)
+    assert page.is_hidden("#apply-fix")
     assert not console.errors, console.errors
     page.close()

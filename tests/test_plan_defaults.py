@@ -68,7 +68,7 @@ def test_old_fixed_dt_capped_the_camera_below_the_guide_and_derived_dt_plans_ok(
     plan = camtrack.plan_tour(sc, params=params)
     assert plan.status == "ok", plan.failure
     assert validate_plan(sc, plan).ok
-    old = replace(params, dt=0.5)
+    old = replace(params, dt=0.5, guide_accel=None)  # the old default: constant speed too
     assert speed_caps(old).cap < old.guide_speed <= speed_caps(params).cap
     guide = plan_guide(sc, sc.tour.waypoints, old)
     res, _, _ = track(sc, TargetTrajectory(guide.t, guide.xy, guide.theta), weights=Weights(), params=old)

@@ -25,9 +25,11 @@ SMALL_ROOMS = ("aws-bookstore", "aws-warehouse", "houseexpo-home")
 
 
 def _smoothed(sid: str, case: str):
-    """(scene, t, target, params, the motion smoothing's output) of a bundled tour."""
+    """(scene, t, target, params, the motion smoothing's output) of a bundled tour, with the
+    guide at constant speed (the paper's guide, turning at its route's vertices: the hard turns
+    the relaxation is for; the default walk rounds them itself)."""
     scene = camtrack.bundled_scene(sid)
-    params = scene_defaults(scene)
+    params = replace(scene_defaults(scene), guide_accel=None)
     plan = camtrack.plan_tour(scene, weights=Weights(**PAPER_CASES[case]),
                               params=replace(params, smooth_motion=False))
     assert plan.ok

@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import shapely
 
 from camtrack.errors import GuideError, fmt_point
 from camtrack.guide.index import GuideIndex, clear_exact, guide_index
@@ -156,18 +157,41 @@ class RoutePlanner:
         raise blocked_error(self.index, self.scene.units, self.wps, i, self.radius,
                             lambda rho: self.connect(a, b, rho), self.stop, bracket)
 
-    def straight(self) -> np.ndarray:
-        """Whether each leg's straight segment is clear (k - 1,): decided by the compiled test,
-        and by :func:`camtrack.guide.index.clear_exact` where that one leaves it undecided
-        (the waypoints lie ``radius`` inside the bounds, so every segment between them does)."""
-        a, b = self.wps[:-1], self.wps[1:]
+    def clear(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Whether each segment ``a[i] -> b[i]`` (arrays (n, 2)) keeps the guide's radius from
+        every obstacle with both ends that far inside the bounds (n,): decided by the compiled
+        test, and by :func:`camtrack.guide.index.clear_exact` where that one leaves it
+        undecided (the bounds are convex, so the segment between such ends stays inside)."""
+        a = np.ascontiguousarray(a, dtype=float).reshape(-1, 2)
+        b = np.ascontiguousarray(b, dtype=float).reshape(-1, 2)
+        r = self.radius
+        xmin, ymin, xmax, ymax = self.index.bounds
+        ends = np.concatenate([a, b])
+        inside = ((ends[:, 0] >= xmin + r) & (ends[:, 0] <= xmax - r)
+                  & (ends[:, 1] >= ymin + r) & (ends[:, 1] <= ymax - r)).reshape(2, -1).all(axis=0)
         stamp = np.zeros(max(self.index.n_edges, 1), np.int64)
-        codes = segment_codes(a, b, self.radius, margins(self.index)[1], self.index.grid, stamp, 1)
-        out = codes == CLEAR
-        unsure = np.nonzero(codes == AMBIGUOUS)[0]
+        codes = segment_codes(a, b, r, margins(self.index)[1], self.index.grid, stamp, 1)
+        out = (codes == CLEAR) & inside
+        unsure = np.nonzero((codes == AMBIGUOUS) & inside)[0]
         if len(unsure):
-            out[unsure] = clear_exact(self.index, self.radius, a[unsure], b[unsure])
+            out[unsure] = clear_exact(self.index, r, a[unsure], b[unsure])
         return out
+
+    def room(self, p: np.ndarray) -> np.ndarray:
+        """Each point's (n, 2) clearance beyond the radius (n,): its distance to the nearest
+        obstacle or edge of the bounds, minus ``radius``."""
+        p = np.asarray(p, dtype=float).reshape(-1, 2)
+        xmin, ymin, xmax, ymax = self.index.bounds
+        out = np.minimum.reduce([p[:, 0] - xmin, xmax - p[:, 0], p[:, 1] - ymin, ymax - p[:, 1]])
+        if len(p) and len(self.index.geoms):
+            which, dist = self.index.tree.query_nearest(shapely.points(p), return_distance=True, all_matches=False)
+            np.minimum.at(out, which[0], dist)
+        return out - self.radius
+
+    def straight(self) -> np.ndarray:
+        """Whether each leg's straight segment is clear (k - 1,) (:meth:`clear`; the waypoints
+        lie ``radius`` inside the bounds)."""
+        return self.clear(self.wps[:-1], self.wps[1:])
 
     def polyline(self) -> tuple[np.ndarray, np.ndarray]:
         """The polyline (m, 2) and the vertex index of every waypoint (k,)."""

@@ -72,12 +72,15 @@ def sample_polyline(poly: np.ndarray, vidx: np.ndarray, step: float,
 
 
 def headings(
-    poly: np.ndarray, s: np.ndarray, params: Params, dt: float, initial: float | None = None
+    poly: np.ndarray, s: np.ndarray, params: Params, dt: float, initial: float | None = None,
+    *, by_speed: bool = False,
 ) -> np.ndarray:
     """Heading per sample (N,): fixed, or the walked segment's direction, rate limited.
 
     ``initial`` (radians), when given, is the heading of sample 0; the rate limit then
-    applies from sample 1 on.
+    applies from sample 1 on. With ``by_speed`` the limit scales with the step's speed
+    (``max_turn_rate_deg * dt * (s[i] - s[i-1]) / (guide_speed * dt)``): a walking guide turns
+    as it goes, never on the spot.
     """
     n = len(s)
     if params.guide_heading_deg is not None:
@@ -93,11 +96,16 @@ def headings(
     k = np.clip(np.searchsorted(cum_good, s, side="right") - 1, 0, len(good) - 1)
     want = ang[k].tolist()
     lim = math.radians(params.max_turn_rate_deg) * dt
+    limits = [lim] * n
+    if by_speed:
+        walked = np.minimum(np.diff(s, prepend=s[0]) / (float(params.guide_speed) * dt), 1.0)
+        limits = (lim * walked).tolist()
     out = [0.0] * n
     th = want[0] if initial is None else float(initial)
     out[0] = th
     two_pi = 2.0 * math.pi
     for i in range(0 if initial is None else 1, n):
+        lim = limits[i]
         diff = (want[i] - th + math.pi) % two_pi - math.pi
         if diff > lim:
             diff = lim
