@@ -30,9 +30,10 @@ set (the default on metric maps), the guide walks as a person does
 (:mod:`camtrack.guide.walk`): from rest, rounding the corners within its clearance, slowing
 so its acceleration stays within ``guide_accel``, at rest at every waypoint (a sample), each
 segment between samples proved clear on the exact polygons (the route's own test,
-:meth:`~camtrack.guide.route.RoutePlanner.clear`). Without it (``null``, the
-paper's constant speed) every vertex of the polyline is a sample, and segment ``j`` of length ``L_j`` gets ``n_j = ceil(L_j / (guide_speed *
-dt))`` steps of equal length (:func:`camtrack.guide.timing.sample_polyline`): the guide
+:meth:`~camtrack.guide.route.RoutePlanner.clear`). Without it (``null``, the paper's
+constant speed) every vertex of the polyline is a sample, and segment ``j`` of length
+``L_j`` gets ``n_j = ceil(L_j / (guide_speed * dt))`` steps of equal length
+(:func:`camtrack.guide.timing.sample_polyline`): the guide
 walks at most ``guide_speed``, every waypoint is a sample exactly (``xy[waypoint_index] ==
 waypoints``), the last sample is the last waypoint, and the guide moving linearly between
 consecutive samples (the plan's ``interpolation: "linear"``) stays on the polyline, whose

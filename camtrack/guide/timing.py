@@ -1,5 +1,6 @@
-"""The guide's timing: evenly spaced samples along the route, every vertex one of them, and
-headings (see :mod:`camtrack.guide.plan`, "Time" and "Heading")."""
+"""The guide's timing at constant speed (the paper's): evenly spaced samples along the route,
+every vertex one of them; and the headings of any samples (see :mod:`camtrack.guide.plan`,
+"Time" and "Heading"; the walk within ``guide_accel`` is :mod:`camtrack.guide.walk`)."""
 
 from __future__ import annotations
 
