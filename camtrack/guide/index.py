@@ -32,7 +32,17 @@ from camtrack.kernels.edges import DELTA, EdgeGrid
 from camtrack.kernels.guide import bucket_edges
 from camtrack.scene.model import Scene
 
-__all__ = ["GuideIndex", "clear_exact", "guide_index", "segments_clear"]
+__all__ = ["GuideIndex", "clear_exact", "ends_inside", "guide_index", "segments_clear"]
+
+
+def ends_inside(bounds: tuple[float, float, float, float], radius: float, a: np.ndarray, b: np.ndarray
+                ) -> np.ndarray:
+    """Whether both ends of each segment ``a[i] -> b[i]`` (arrays (n, 2)) lie ``radius``
+    inside ``bounds`` (n,): the bounds are convex, so a disc swept along it stays inside."""
+    xmin, ymin, xmax, ymax = bounds
+    ends = np.concatenate([a, b], axis=1)  # (n, 4)
+    return ((ends[:, 0::2] >= xmin + radius).all(axis=1) & (ends[:, 0::2] <= xmax - radius).all(axis=1)
+            & (ends[:, 1::2] >= ymin + radius).all(axis=1) & (ends[:, 1::2] <= ymax - radius).all(axis=1))
 
 
 def segments_clear(
@@ -63,14 +73,7 @@ def segments_clear(
     """
     a = np.asarray(a, dtype=float).reshape(-1, 2)
     b = np.asarray(b, dtype=float).reshape(-1, 2)
-    xmin, ymin, xmax, ymax = bounds
-    ends = np.concatenate([a, b], axis=1)  # (n, 4)
-    ok = (
-        (ends[:, 0::2] >= xmin + radius).all(axis=1)
-        & (ends[:, 0::2] <= xmax - radius).all(axis=1)
-        & (ends[:, 1::2] >= ymin + radius).all(axis=1)
-        & (ends[:, 1::2] <= ymax - radius).all(axis=1)
-    )
+    ok = ends_inside(bounds, radius, a, b)
     if geom is None or not ok.any():
         return ok
     idx = np.nonzero(ok)[0]

@@ -34,7 +34,7 @@ import numpy as np
 import shapely
 
 from camtrack.errors import GuideError, fmt_point
-from camtrack.guide.index import GuideIndex, clear_exact, guide_index
+from camtrack.guide.index import GuideIndex, clear_exact, ends_inside, guide_index
 from camtrack.guide.passage import blocked_error
 from camtrack.guide.search import SIDES, SIDES_FINE, Found, Search, SearchTimeout, coarsen, margins
 from camtrack.kernels.guide import AMBIGUOUS, CLEAR, RUNNING, segment_codes
@@ -165,10 +165,7 @@ class RoutePlanner:
         a = np.ascontiguousarray(a, dtype=float).reshape(-1, 2)
         b = np.ascontiguousarray(b, dtype=float).reshape(-1, 2)
         r = self.radius
-        xmin, ymin, xmax, ymax = self.index.bounds
-        ends = np.concatenate([a, b])
-        inside = ((ends[:, 0] >= xmin + r) & (ends[:, 0] <= xmax - r)
-                  & (ends[:, 1] >= ymin + r) & (ends[:, 1] <= ymax - r)).reshape(2, -1).all(axis=0)
+        inside = ends_inside(self.index.bounds, r, a, b)
         stamp = np.zeros(max(self.index.n_edges, 1), np.int64)
         codes = segment_codes(a, b, r, margins(self.index)[1], self.index.grid, stamp, 1)
         out = (codes == CLEAR) & inside

@@ -61,6 +61,7 @@ ARC_STEP = math.pi / 64
 SHRINK = 0.6
 ROUNDS = 6
 
+
 @dataclass(frozen=True)
 class Gait:
     """How the guide may walk.
@@ -143,11 +144,12 @@ def _initial_tangents(length: np.ndarray, turn: np.ndarray, r_full: float) -> np
     return e
 
 
-def _curve(poly: np.ndarray, e: np.ndarray, ds: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _curve(poly: np.ndarray, turns: tuple[np.ndarray, np.ndarray], e: np.ndarray, ds: float
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The leg as a dense curve: points (M, 2), curvature (M,), the vertex whose fillet each
     point lies on (-1 on straight parts) and the stops (M,) (both ends, and every turning
-    vertex without a fillet)."""
-    length, u, turn = _turns(poly)
+    vertex without a fillet). ``turns`` is ``(u, turn)`` of :func:`_turns`."""
+    u, turn = turns
     pts, kap, own, stop = [poly[:1]], [0.0], [-1], [True]
     cur = poly[0]
     m = len(poly)
@@ -268,21 +270,23 @@ def _walk_leg(poly: np.ndarray, gait: Gait, clear: Clear, room: Room) -> np.ndar
         tiny = np.minimum(0.25 * ds, e[cut])[:, None]  # no room for the smallest cut: a stop at once
         e[cut[~clear(poly[cut] - u[cut - 1] * tiny, poly[cut] + u[cut] * tiny)]] = 0.0
     for attempt in range(ROUNDS + 2):
-        xy, kappa, own, stop = _curve(poly, e, ds)
+        xy, kappa, own, stop = _curve(poly, (u, turn), e, ds)
         profile = _profile(xy, kappa, stop, v, a, gait.start_speed)
-        if profile[2][-1] > gait.max_steps * dt:  # before sampling: a tiny guide_accel would take forever
-            raise _too_many(int(min(profile[2][-1] / dt, 1e15)), float(profile[0][-1]), gait)
+        s, _, time = profile
+        if time[-1] > gait.max_steps * dt:  # before sampling: a tiny guide_accel would take forever
+            raise _too_many(int(min(time[-1] / dt, 1e15)), float(s[-1]), gait)
         samples, where = _sample(xy, profile, stop, dt)
         bad = np.nonzero(~clear(samples[:-1], samples[1:]))[0]
         if len(bad) == 0:
             return samples
         hit = _culprits(own, where, bad)
-        if attempt >= ROUNDS - 1 or len(hit) == 0:
-            # the last rounds: the failing corners, then every turning vertex, become stops
-            e[hit if attempt < ROUNDS and len(hit) else slice(None)] = 0.0
-        else:
+        if len(hit) and attempt < ROUNDS - 1:
             e[hit] *= SHRINK
             e[e < 1e-3 * ds] = 0.0
+        elif len(hit) and attempt == ROUNDS - 1:
+            e[hit] = 0.0  # the failing corners become stops
+        else:
+            e[:] = 0.0  # every turning vertex a stop: the route's own segments
     return None
 
 
