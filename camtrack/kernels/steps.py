@@ -97,10 +97,10 @@ def distance_dips(l_min, gx0, gy0, cx0, cy0, gx1, gy1, cx1, cy1):
     dx, dy = cx0 - gx0, cy0 - gy0
     vx, vy = (cx1 - gx1) - dx, (cy1 - gy1) - dy
     qa = vx * vx + vy * vy
-    tau = 0.0
-    if qa > 0:
-        tau = min(1.0, max(0.0, -(dx * vx + dy * vy) / qa))
-    return math.hypot(dx + tau * vx, dy + tau * vy) < l_min - DIP_TOL
+    # no branch (the optimal planner's loops vectorise): when qa is 0 so is the numerator
+    tau = min(1.0, max(0.0, -(dx * vx + dy * vy) / (qa if qa > 0 else 1.0)))
+    ex, ey = dx + tau * vx, dy + tau * vy
+    return math.sqrt(ex * ex + ey * ey) < l_min - DIP_TOL
 
 
 @nb.njit(cache=True)
