@@ -11,7 +11,7 @@ its source ``q - (di * (n_l + 2) + dj)``: one constant offset over the whole sli
 each move is one loop over aligned rows without branches, which the compiler vectorises
 (:func:`relax_rows`). On paper-fig4 under the direction weight this runs 2.1 to 2.5 times
 as fast as a loop over the targets and their 9 moves with the checks on the winning ones
-(its former form), with the same plans. Each slice's cameras are computed once and are the
+(its former form), with the same plans; the rows are filled and read back without branches too. Each slice's cameras are computed once and are the
 next slice's sources.
 """
 
@@ -83,6 +83,23 @@ def relax_rows(cp, px, py, cx, cy, view, g, lim, c, best, bm, m):
         bm[q] = m if better else bm[q]
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _fill_row(c_prev, codes, rows, cp, best):
+    """One row of the layout from slice ``k - 1``'s cost-to-come and slice ``k``'s codes
+    (branch-free); returns (its reachable nodes, the in-grid moves they generate: ``rows``
+    directions times the view distances next to each)."""
+    n_l = len(c_prev)
+    n_reach = 0
+    n_trans = 0
+    for j in range(n_l):
+        cp[j] = c_prev[j]
+        best[j] = np.inf if codes[j] == LEGAL else -np.inf
+        reach = c_prev[j] < np.inf
+        n_reach += reach
+        n_trans += reach * rows * (min(j + 1, n_l - 1) - max(j - 1, 0) + 1)
+    return n_reach, n_trans
+
+
 @nb.njit(cache=True, nogil=True)
 def dp_slice(k, c_prev, codes, tr, lim, c, from_start, c_new, back_row, fb, pad):
     """The cost-to-come of slice ``k`` from that of slice ``k - 1``.
@@ -125,14 +142,11 @@ def dp_slice(k, c_prev, codes, tr, lim, c, from_start, c_new, back_row, fb, pad)
     n_reach = 0
     n_trans = 0
     for i in range(n_phi):
+        q, s = (i + 1) * w + 1, i * n_l
         rows = min(i + 1, n_phi - 1) - max(i - 1, 0) + 1
-        for j in range(n_l):
-            s, q = i * n_l + j, (i + 1) * w + j + 1
-            cp[q] = c_prev[s]
-            best[q] = np.inf if codes[s] == LEGAL else -np.inf
-            if c_prev[s] < np.inf:
-                n_reach += 1
-                n_trans += rows * (min(j + 1, n_l - 1) - max(j - 1, 0) + 1)
+        nr, nt = _fill_row(c_prev[s:s + n_l], codes[s:s + n_l], rows, cp[q:q + n_l], best[q:q + n_l])
+        n_reach += nr
+        n_trans += nt
     lo, hi = slice_span(fb, kp, n)
     g = (tr.txy[kp, 0], tr.txy[kp, 1], tr.txy[k, 0], tr.txy[k, 1])
     q0, q1 = w + 1, len(cp) - w - 1  # every target with its 9 sources inside the layout
@@ -155,10 +169,11 @@ def dp_slice(k, c_prev, codes, tr, lim, c, from_start, c_new, back_row, fb, pad)
                             best[q], bm[q] = kept[q - q0], kept_m[q - q0]
             m += 1
     for i in range(n_phi):
+        q, s = (i + 1) * w + 1, i * n_l
         for j in range(n_l):
-            s, q = i * n_l + j, (i + 1) * w + j + 1
-            c_new[s] = best[q] if best[q] > -np.inf else np.inf
-            back_row[s] = bm[q]
+            b = best[q + j]
+            c_new[s + j] = b if b > -np.inf else np.inf
+            back_row[s + j] = bm[q + j]
     return n_reach, n_trans
 
 
