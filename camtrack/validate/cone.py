@@ -126,13 +126,21 @@ def _unproved(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, j: np.nda
 
 def _end_hits(mo: Motion, index: Pieces, width: float) -> list[tuple[int, float, int]]:
     """(interval, tau, obstacle) of the exact cones at the intervals' ends (tau 0 and 1) that
-    meet an obstacle. Each interval's own ends, so the intervals need not be consecutive."""
+    meet an obstacle. Each interval's own ends, so the intervals need not be consecutive; an
+    end shared by consecutive intervals (the same camera and guide positions) is one cone,
+    tested once."""
+    ends = np.concatenate([np.column_stack([mo.g0, mo.c0]), np.column_stack([mo.g1, mo.c1])])
+    uniq, inverse = np.unique(ends, axis=0, return_inverse=True)
+    tri = cone_triangles(uniq[:, 2:], uniq[:, :2], width)
+    polys = shapely.polygons(np.concatenate([tri, tri[:, :1]], axis=1))
+    u, j = index.query(polys, "intersects")
+    hits: dict[int, list[int]] = {}
+    for uu, jj in zip(u.tolist(), j.tolist()):
+        hits.setdefault(uu, []).append(jj)
     out = []
-    for tau, g, c in ((0.0, mo.g0, mo.c0), (1.0, mo.g1, mo.c1)):
-        tri = cone_triangles(c, g, width)
-        polys = shapely.polygons(np.concatenate([tri, tri[:, :1]], axis=1))
-        k, j = index.query(polys, "intersects")
-        out += [(kk, tau, jj) for kk, jj in zip(k.tolist(), j.tolist())]
+    for half, tau in ((0, 0.0), (1, 1.0)):  # the order of before: every interval's start, then its end
+        for kk in range(mo.m):
+            out += [(kk, tau, jj) for jj in hits.get(int(inverse[half * mo.m + kk]), ())]
     return out
 
 
