@@ -28,7 +28,7 @@ from camtrack.kernels.packs import camera_xy
 
 __all__ = ["AMBIGUOUS", "BOUNDS", "COLLISION", "DELTA", "LEGAL", "N_REASONS", "OCCLUSION", "REASON_NAMES", "SPEED",
            "EdgeGrid", "classify", "classify_one", "clear_grid", "collision_code", "collision_codes", "cone_code",
-           "edges_in_box", "min_dist", "near_boundary", "near_cells", "orient", "point_segment",
+           "edges_in_box", "min_dist", "near_boundary", "near_cells", "orient", "point_inside", "point_segment",
            "point_segment_distance", "segment_segment"]
 
 #: Reason codes, in the order the checks run: the first failing check names a rejection.
@@ -270,6 +270,13 @@ def _inside(px, py, g):
             return -1
         odd ^= 1
     return flag ^ odd
+
+
+@nb.njit(cache=True, inline="always")
+def point_inside(px, py, g):
+    """1 when (px, py) is inside the region of grid ``g``, 0 outside, -1 too close to its
+    boundary to say."""
+    return _inside(px, py, g)
 
 
 @nb.njit(cache=True, inline="always")

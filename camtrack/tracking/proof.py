@@ -147,7 +147,7 @@ def move_codes(problem: TrackingProblem, k: np.ndarray, phi0: np.ndarray, l0: np
     out: list = []
     capsule_violations(problem.scene, mo, "camera", p.camera_radius, out)
     cone_interval_violations(problem.scene, mo, p.must_see_width, out, depth=PROOF_CONE_DEPTH,
-                             max_pieces=PROOF_CONE_PIECES)
+                             max_pieces=PROOF_CONE_PIECES, quick=True)
     range_interval_violations(mo, p, out)
     speed_interval_violations(mo, p, out)
     codes = np.zeros(m, dtype=np.int64)

@@ -192,7 +192,7 @@ def camera_interval_failures(scene: Scene, t: np.ndarray, target: np.ndarray, ca
     rest = np.nonzero(~failed)[0]
     if len(rest):
         cone: list = []
-        cone_interval_violations(scene, _subset(mo, rest), p.must_see_width, cone)
+        cone_interval_violations(scene, _subset(mo, rest), p.must_see_width, cone, quick=True)
         failed[rest[[v.interval for v in cone if v.interval is not None]]] = True
     return k[failed]
 

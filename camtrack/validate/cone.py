@@ -145,12 +145,14 @@ def _end_hits(mo: Motion, index: Pieces, width: float) -> list[tuple[int, float,
 
 
 def cone_interval_violations(scene: Scene, mo: Motion, width: float, out: list[Violation], *,
-                             depth: int = CONE_DEPTH, max_pieces: int = CONE_PIECES) -> None:
+                             depth: int = CONE_DEPTH, max_pieces: int = CONE_PIECES, quick: bool = False) -> None:
     """The visibility cone clear of every view-blocking obstacle at every instant of every
     interval, by the method of the module docstring; one violation per (interval, obstacle).
     Intervals whose cones all stay in a box clear of every obstacle are proved first, at once.
     ``depth`` and ``max_pieces`` bound the bisection (the planners' proofs ask for less than
-    the validator: what they cannot prove they forbid)."""
+    the validator: what they cannot prove they forbid). ``quick`` (the planners' proofs)
+    skips the exact distance query of whole intervals the compiled hull test proves clear;
+    the validator keeps to shapely alone."""
     view = scene.view_obstacles
     if not view or mo.m == 0:
         return
@@ -158,12 +160,12 @@ def cone_interval_violations(scene: Scene, mo: Motion, width: float, out: list[V
     near = _near(mo, index, width)
     found: list[Violation] = []
     if len(near):
-        _near_violations(scene, mo.subset(near), index, width, found, depth, max_pieces)
+        _near_violations(scene, mo.subset(near), index, width, found, depth, max_pieces, quick)
     out += [replace(v, interval=int(near[v.interval])) for v in found]
 
 
 def _near_violations(scene: Scene, mo: Motion, index: Pieces, width: float, out: list[Violation],
-                     depth: int, max_pieces: int) -> None:
+                     depth: int, max_pieces: int, quick: bool) -> None:
     """:func:`cone_interval_violations` of the intervals ``mo`` (each on its own)."""
     view = scene.view_obstacles
     nv = len(view)
@@ -176,7 +178,7 @@ def _near_violations(scene: Scene, mo: Motion, index: Pieces, width: float, out:
     ks = np.arange(mo.m)
     h1, h2, eps = _enclosures(mo, ks, np.zeros(mo.m), np.ones(mo.m), width)
     reach = np.where(np.isfinite(eps), eps, np.hypot(scene.width, scene.height)) + CONE_TOL
-    key = np.unique(np.concatenate([(lambda q: q[0] * nv + q[1])(index.query(h, "dwithin", reach)) for h in (h1, h2)]))
+    key = np.unique(np.concatenate([_near_pairs(scene, index, h, reach, quick) for h in (h1, h2)]))
     key = key[~np.isin(key, list(found))]
     a, b = np.zeros(len(key)), np.ones(len(key))
     for _ in range(depth):
@@ -213,6 +215,22 @@ def _near_violations(scene: Scene, mo: Motion, index: Pieces, width: float, out:
                 "pieces": f"not proved clear of view-blocking obstacle {oid!r}: more than {max_pieces} "
                           f"sub-intervals stay unproved at one depth"}[how]
         out.append(Violation("occlusion", what, None, float(mo.time(kk, tau)), kk, float(tau), oid, how != "hit"))
+
+
+def _near_pairs(scene: Scene, index: Pieces, hulls: np.ndarray, reach: np.ndarray, quick: bool) -> np.ndarray:
+    """Keys ``interval * n_obstacles + obstacle`` of the hulls (H,) within ``reach`` (H,) of an
+    obstacle. ``quick``: the hulls the compiled test proves clear of every view-blocking
+    obstacle (:func:`camtrack.kernels.hulls.hulls_clear`, with a margin) skip the query."""
+    nv = len(scene.view_obstacles)
+    ask = np.arange(len(hulls))
+    if quick and len(hulls):
+        from camtrack.kernels.hulls import hulls_clear  # numba, for the planners' proofs only
+
+        xy, owner = shapely.get_coordinates(hulls, return_index=True)
+        offs = np.searchsorted(owner, np.arange(len(hulls) + 1)).astype(np.int64)
+        ask = np.nonzero(~hulls_clear(xy, offs, np.asarray(reach, dtype=float), scene.edge_grid("view")))[0]
+    q, j = index.query(hulls[ask], "dwithin", reach[ask])
+    return ask[q] * nv + j
 
 
 def _drop_found(found: dict[int, tuple[float, str]], key: np.ndarray, *arrays: np.ndarray) -> tuple[np.ndarray, ...]:

@@ -1,0 +1,101 @@
+"""Convex hulls proved far from a region, compiled: the planners' quick answer before the
+exact distance queries of the cone proofs (:mod:`camtrack.validate.cone`).
+
+A hull (a convex polygon as a closed ring, or a segment, or a point) is *clear* of a
+polygonal region at distance ``r`` when no edge of the region's boundary comes within
+``r`` of it and the hull is not inside the region. Both are decided on the region's
+bucketed edges (:class:`camtrack.kernels.edges.EdgeGrid`): the edges in the cells the
+hull's box grown by ``r`` touches, each against every side of the hull (and, for a
+polygon, an edge's endpoint inside the hull: a region's part within it), then the
+containment of one hull vertex (:func:`camtrack.kernels.edges.point_inside`). A hull is
+called clear only with ``CLEAR_MARGIN`` to spare, far above the rounding of these
+distances, so that what it calls clear the exact query would too: it only saves work.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from camtrack.kernels.edges import orient, point_inside, point_segment, segment_segment
+
+__all__ = ["CLEAR_MARGIN", "hulls_clear"]
+
+#: Distance (scene units) a hull must keep beyond ``r`` to be called clear.
+CLEAR_MARGIN = 1e-7
+
+
+@nb.njit(cache=True, inline="always")
+def _inside_convex(px, py, xy, a, b):
+    """Whether (px, py) is inside or on the convex ring ``xy[a:b]`` (closed: last = first)."""
+    pos = neg = False
+    for i in range(a, b - 1):
+        o = orient(xy[i, 0], xy[i, 1], xy[i + 1, 0], xy[i + 1, 1], px, py)
+        pos |= o > 0
+        neg |= o < 0
+    return not (pos and neg)
+
+
+@nb.njit(cache=True, inline="always")
+def _edge_distance(ax, ay, bx, by, xy, a, b):
+    """Distance from the segment (ax, ay)-(bx, by) to the hull ``xy[a:b]``."""
+    if b - a == 1:
+        return point_segment(xy[a, 0], xy[a, 1], ax, ay, bx, by)
+    if b - a >= 4 and _inside_convex(ax, ay, xy, a, b):
+        return 0.0
+    d = np.inf
+    for i in range(a, b - 1):
+        d = min(d, segment_segment(ax, ay, bx, by, xy[i, 0], xy[i, 1], xy[i + 1, 0], xy[i + 1, 1]))
+    return d
+
+
+@nb.njit(cache=True, nogil=True)
+def hulls_clear(xy, offs, reach, g):
+    """Which hulls are clear of the region of ``g`` at their distance (module docstring).
+
+    Parameters
+    ----------
+    xy : ndarray, shape (V, 2)
+        The hulls' vertices: hull ``h`` is ``xy[offs[h]:offs[h + 1]]`` (a polygon as a closed
+        ring, a segment's two ends or a point).
+    offs : ndarray of int64, shape (H + 1,)
+    reach : ndarray, shape (H,)
+    g : EdgeGrid
+
+    Returns
+    -------
+    ndarray of bool, shape (H,)
+    """
+    n = len(offs) - 1
+    out = np.zeros(n, dtype=np.bool_)
+    for h in range(n):
+        a, b = offs[h], offs[h + 1]
+        r = reach[h] + CLEAR_MARGIN
+        if b <= a or not np.isfinite(r) or point_inside(xy[a, 0], xy[a, 1], g) != 0:
+            continue  # no hull, no finite distance, or a vertex inside (or too near to say)
+        x0, y0, x1, y1 = xy[a, 0], xy[a, 1], xy[a, 0], xy[a, 1]
+        for i in range(a, b):
+            x0, y0 = min(x0, xy[i, 0]), min(y0, xy[i, 1])
+            x1, y1 = max(x1, xy[i, 0]), max(y1, xy[i, 1])
+        x0, y0, x1, y1 = x0 - r, y0 - r, x1 + r, y1 + r
+        ixa = max(0, int((x0 - g.x0) // g.cell))
+        ixb = min(g.nx - 1, int((x1 - g.x0) // g.cell))
+        iya = max(0, int((y0 - g.y0) // g.cell))
+        iyb = min(g.ny - 1, int((y1 - g.y0) // g.cell))
+        clear = True
+        for iy in range(iya, iyb + 1):
+            for ix in range(ixa, ixb + 1):
+                c = iy * g.nx + ix
+                for k in range(g.start[c], g.start[c + 1]):
+                    e = g.items[k]
+                    if g.bbox[e, 0] > x1 or g.bbox[e, 2] < x0 or g.bbox[e, 1] > y1 or g.bbox[e, 3] < y0:
+                        continue
+                    if _edge_distance(g.edges[e, 0], g.edges[e, 1], g.edges[e, 2], g.edges[e, 3], xy, a, b) <= r:
+                        clear = False
+                        break
+                if not clear:
+                    break
+            if not clear:
+                break
+        out[h] = clear
+    return out
