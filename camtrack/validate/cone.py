@@ -124,16 +124,24 @@ def _unproved(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, j: np.nda
     return (shapely.distance(h1, geoms[j]) <= lim) | (shapely.distance(h2, geoms[j]) <= lim) | hopeless, hopeless
 
 
-def _end_hits(mo: Motion, index: Pieces, width: float) -> list[tuple[int, float, int]]:
+def _end_hits(scene: Scene, mo: Motion, index: Pieces, width: float, quick: bool) -> list[tuple[int, float, int]]:
     """(interval, tau, obstacle) of the exact cones at the intervals' ends (tau 0 and 1) that
     meet an obstacle. Each interval's own ends, so the intervals need not be consecutive; an
     end shared by consecutive intervals (the same camera and guide positions) is one cone,
-    tested once."""
+    tested once. ``quick``: as in :func:`_near_pairs`."""
     ends = np.concatenate([np.column_stack([mo.g0, mo.c0]), np.column_stack([mo.g1, mo.c1])])
     uniq, inverse = np.unique(ends, axis=0, return_inverse=True)
     tri = cone_triangles(uniq[:, 2:], uniq[:, :2], width)
-    polys = shapely.polygons(np.concatenate([tri, tri[:, :1]], axis=1))
-    u, j = index.query(polys, "intersects")
+    rings = np.concatenate([tri, tri[:, :1]], axis=1)
+    ask = np.arange(len(uniq))
+    if quick and len(uniq):  # the cones the compiled test proves clear of the region: no query
+        from camtrack.kernels.hulls import hulls_clear
+
+        offs = np.arange(0, 4 * len(uniq) + 1, 4, dtype=np.int64)
+        clear = hulls_clear(rings.reshape(-1, 2), offs, np.zeros(len(uniq)), scene.edge_grid("view"))
+        ask = np.nonzero(~clear)[0]
+    u, j = index.query(shapely.polygons(rings[ask]), "intersects")
+    u = ask[u]
     hits: dict[int, list[int]] = {}
     for uu, jj in zip(u.tolist(), j.tolist()):
         hits.setdefault(uu, []).append(jj)
@@ -171,7 +179,7 @@ def _near_violations(scene: Scene, mo: Motion, index: Pieces, width: float, out:
     nv = len(view)
     geoms = index.geoms
     found: dict[int, tuple[float, str]] = {}  # k * nv + j -> (tau, "hit" | "depth" | "pieces")
-    for k, tau, j in _end_hits(mo, index, width):
+    for k, tau, j in _end_hits(scene, mo, index, width, quick):
         if k * nv + j not in found or found[k * nv + j][0] > tau:
             found[k * nv + j] = (tau, "hit")
     # level 0: the enclosures of whole intervals, queried against every obstacle at once
