@@ -19,7 +19,7 @@ import numpy as np
 
 from camtrack.kernels.edges import orient, point_inside, point_segment, segment_segment
 
-__all__ = ["CLEAR_MARGIN", "hulls_clear"]
+__all__ = ["CLEAR_MARGIN", "hulls_clear", "point_hulls_clear"]
 
 #: Distance (scene units) a hull must keep beyond ``r`` to be called clear.
 CLEAR_MARGIN = 1e-7
@@ -49,6 +49,33 @@ def _edge_distance(ax, ay, bx, by, xy, a, b):
     return d
 
 
+@nb.njit(cache=True, inline="always")
+def _hull_clear(xy, a, b, r, g):
+    """Whether the hull ``xy[a:b]`` is farther than ``r`` from the region of ``g`` (the module
+    docstring; ``r`` includes the margin)."""
+    if b <= a or not np.isfinite(r) or point_inside(xy[a, 0], xy[a, 1], g) != 0:
+        return False  # no hull, no finite distance, or a vertex inside (or too near to say)
+    x0, y0, x1, y1 = xy[a, 0], xy[a, 1], xy[a, 0], xy[a, 1]
+    for i in range(a, b):
+        x0, y0 = min(x0, xy[i, 0]), min(y0, xy[i, 1])
+        x1, y1 = max(x1, xy[i, 0]), max(y1, xy[i, 1])
+    x0, y0, x1, y1 = x0 - r, y0 - r, x1 + r, y1 + r
+    ixa = max(0, int((x0 - g.x0) // g.cell))
+    ixb = min(g.nx - 1, int((x1 - g.x0) // g.cell))
+    iya = max(0, int((y0 - g.y0) // g.cell))
+    iyb = min(g.ny - 1, int((y1 - g.y0) // g.cell))
+    for iy in range(iya, iyb + 1):
+        for ix in range(ixa, ixb + 1):
+            c = iy * g.nx + ix
+            for k in range(g.start[c], g.start[c + 1]):
+                e = g.items[k]
+                if g.bbox[e, 0] > x1 or g.bbox[e, 2] < x0 or g.bbox[e, 1] > y1 or g.bbox[e, 3] < y0:
+                    continue
+                if _edge_distance(g.edges[e, 0], g.edges[e, 1], g.edges[e, 2], g.edges[e, 3], xy, a, b) <= r:
+                    return False
+    return True
+
+
 @nb.njit(cache=True, nogil=True)
 def hulls_clear(xy, offs, reach, g):
     """Which hulls are clear of the region of ``g`` at their distance (module docstring).
@@ -69,33 +96,57 @@ def hulls_clear(xy, offs, reach, g):
     n = len(offs) - 1
     out = np.zeros(n, dtype=np.bool_)
     for h in range(n):
-        a, b = offs[h], offs[h + 1]
-        r = reach[h] + CLEAR_MARGIN
-        if b <= a or not np.isfinite(r) or point_inside(xy[a, 0], xy[a, 1], g) != 0:
-            continue  # no hull, no finite distance, or a vertex inside (or too near to say)
-        x0, y0, x1, y1 = xy[a, 0], xy[a, 1], xy[a, 0], xy[a, 1]
-        for i in range(a, b):
-            x0, y0 = min(x0, xy[i, 0]), min(y0, xy[i, 1])
-            x1, y1 = max(x1, xy[i, 0]), max(y1, xy[i, 1])
-        x0, y0, x1, y1 = x0 - r, y0 - r, x1 + r, y1 + r
-        ixa = max(0, int((x0 - g.x0) // g.cell))
-        ixb = min(g.nx - 1, int((x1 - g.x0) // g.cell))
-        iya = max(0, int((y0 - g.y0) // g.cell))
-        iyb = min(g.ny - 1, int((y1 - g.y0) // g.cell))
-        clear = True
-        for iy in range(iya, iyb + 1):
-            for ix in range(ixa, ixb + 1):
-                c = iy * g.nx + ix
-                for k in range(g.start[c], g.start[c + 1]):
-                    e = g.items[k]
-                    if g.bbox[e, 0] > x1 or g.bbox[e, 2] < x0 or g.bbox[e, 1] > y1 or g.bbox[e, 3] < y0:
-                        continue
-                    if _edge_distance(g.edges[e, 0], g.edges[e, 1], g.edges[e, 2], g.edges[e, 3], xy, a, b) <= r:
-                        clear = False
-                        break
-                if not clear:
-                    break
-            if not clear:
-                break
-        out[h] = clear
+        out[h] = _hull_clear(xy, offs[h], offs[h + 1], reach[h] + CLEAR_MARGIN, g)
+    return out
+
+
+@nb.njit(cache=True, inline="always")
+def _convex_ring(pts, ring):
+    """The convex hull of the points ``pts`` (P, 2) into ``ring`` (2 P + 1 rows), by Andrew's
+    monotone chain: a closed counter-clockwise ring, or a segment's two ends, or one point;
+    returns its number of rows."""
+    m = len(pts)
+    p = pts.copy()
+    for i in range(1, m):  # insertion sort by x, then y
+        j = i
+        while j > 0 and (p[j, 0] < p[j - 1, 0] or (p[j, 0] == p[j - 1, 0] and p[j, 1] < p[j - 1, 1])):
+            for c in range(2):
+                p[j, c], p[j - 1, c] = p[j - 1, c], p[j, c]
+            j -= 1
+    if p[0, 0] == p[m - 1, 0] and p[0, 1] == p[m - 1, 1]:  # all one point
+        ring[0] = p[0]
+        return 1
+    n = 0
+    for i in range(m):  # the lower chain
+        while n >= 2 and orient(ring[n - 2, 0], ring[n - 2, 1], ring[n - 1, 0], ring[n - 1, 1], p[i, 0], p[i, 1]) <= 0:
+            n -= 1
+        ring[n] = p[i]
+        n += 1
+    low = n + 1
+    for i in range(m - 2, -1, -1):  # the upper chain, back to the first point
+        while n >= low and orient(ring[n - 2, 0], ring[n - 2, 1], ring[n - 1, 0], ring[n - 1, 1], p[i, 0],
+                                  p[i, 1]) <= 0:
+            n -= 1
+        ring[n] = p[i]
+        n += 1
+    return 2 if n <= 3 else n  # [a, b, a]: the segment ab
+
+
+@nb.njit(cache=True, nogil=True)
+def point_hulls_clear(pts, reach, g):
+    """:func:`hulls_clear` of the convex hulls of point sets ``pts`` (H, P, 2), each found
+    here (:func:`_convex_ring`) rather than built by shapely.
+
+    Returns
+    -------
+    ndarray of bool, shape (H,)
+    """
+    n, m = pts.shape[0], pts.shape[1]
+    out = np.zeros(n, dtype=np.bool_)
+    ring = np.empty((2 * m + 1, 2))
+    for h in range(n):
+        if not np.all(np.isfinite(pts[h])):
+            continue
+        k = _convex_ring(pts[h], ring)
+        out[h] = _hull_clear(ring, 0, k, reach[h] + CLEAR_MARGIN, g)
     return out

@@ -70,19 +70,28 @@ CONE_PIECES = 256
 CONE_TOL = 1e-9
 
 
-def _enclosures(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, width: float):
-    """The two half-cone hulls (each an array of geometries) and ``eps`` of sub-intervals
-    ``[a, b]`` of intervals ``k``."""
+def _enclosure_points(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, width: float):
+    """The points (n, 6, 2) whose hulls are the two half-cone enclosures, and ``eps``, of
+    sub-intervals ``[a, b]`` of intervals ``k``."""
     ga, ca = mo.at(k, a)
     gb, cb = mo.at(k, b)
     ta, tb = cone_triangles(ca, ga, width), cone_triangles(cb, gb, width)
-    hulls = []
-    for e in (1, 2):  # base end E+ (vertex 1) and E- (vertex 2)
-        pts = np.stack([ca, cb, ga, gb, ta[:, e], tb[:, e]], axis=1)
-        # the hull of a line through the points is theirs, the same geometry as a multipoint's
-        # hull, and four times faster to build
-        hulls.append(shapely.convex_hull(shapely.linestrings(pts)))
-    return hulls[0], hulls[1], _eps(mo, k, a, b, width)
+    # base end E+ (vertex 1) and E- (vertex 2)
+    p1, p2 = (np.stack([ca, cb, ga, gb, ta[:, e], tb[:, e]], axis=1) for e in (1, 2))
+    return p1, p2, _eps(mo, k, a, b, width)
+
+
+def _hulls(pts: np.ndarray) -> np.ndarray:
+    """The convex hulls of point sets (n, 6, 2): the hull of a line through the points is
+    theirs, the same geometry as a multipoint's hull, and four times faster to build."""
+    return shapely.convex_hull(shapely.linestrings(pts))
+
+
+def _enclosures(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, width: float):
+    """The two half-cone hulls (each an array of geometries) and ``eps`` of sub-intervals
+    ``[a, b]`` of intervals ``k``."""
+    p1, p2, eps = _enclosure_points(mo, k, a, b, width)
+    return _hulls(p1), _hulls(p2), eps
 
 
 def _near(mo: Motion, index: Pieces, width: float) -> np.ndarray:
@@ -184,9 +193,9 @@ def _near_violations(scene: Scene, mo: Motion, index: Pieces, width: float, out:
             found[k * nv + j] = (tau, "hit")
     # level 0: the enclosures of whole intervals, queried against every obstacle at once
     ks = np.arange(mo.m)
-    h1, h2, eps = _enclosures(mo, ks, np.zeros(mo.m), np.ones(mo.m), width)
+    p1, p2, eps = _enclosure_points(mo, ks, np.zeros(mo.m), np.ones(mo.m), width)
     reach = np.where(np.isfinite(eps), eps, np.hypot(scene.width, scene.height)) + CONE_TOL
-    key = np.unique(np.concatenate([_near_pairs(scene, index, h, reach, quick) for h in (h1, h2)]))
+    key = np.unique(np.concatenate([_near_pairs(scene, index, pts, reach, quick) for pts in (p1, p2)]))
     key = key[~np.isin(key, list(found))]
     a, b = np.zeros(len(key)), np.ones(len(key))
     for _ in range(depth):
@@ -225,19 +234,20 @@ def _near_violations(scene: Scene, mo: Motion, index: Pieces, width: float, out:
         out.append(Violation("occlusion", what, None, float(mo.time(kk, tau)), kk, float(tau), oid, how != "hit"))
 
 
-def _near_pairs(scene: Scene, index: Pieces, hulls: np.ndarray, reach: np.ndarray, quick: bool) -> np.ndarray:
-    """Keys ``interval * n_obstacles + obstacle`` of the hulls (H,) within ``reach`` (H,) of an
-    obstacle. ``quick``: the hulls the compiled test proves clear of every view-blocking
-    obstacle (:func:`camtrack.kernels.hulls.hulls_clear`, with a margin) skip the query."""
+def _near_pairs(scene: Scene, index: Pieces, pts: np.ndarray, reach: np.ndarray, quick: bool) -> np.ndarray:
+    """Keys ``interval * n_obstacles + obstacle`` of the hulls of the point sets ``pts``
+    (H, 6, 2) within ``reach`` (H,) of an obstacle. ``quick``: the hulls the compiled test
+    proves clear of every view-blocking obstacle (:func:`camtrack.kernels.hulls.point_hulls_clear`,
+    with a margin) are neither built nor queried."""
     nv = len(scene.view_obstacles)
-    ask = np.arange(len(hulls))
-    if quick and len(hulls):
-        from camtrack.kernels.hulls import hulls_clear  # numba, for the planners' proofs only
+    ask = np.arange(len(pts))
+    if quick and len(pts):
+        from camtrack.kernels.hulls import point_hulls_clear  # numba, for the planners' proofs only
 
-        xy, owner = shapely.get_coordinates(hulls, return_index=True)
-        offs = np.searchsorted(owner, np.arange(len(hulls) + 1)).astype(np.int64)
-        ask = np.nonzero(~hulls_clear(xy, offs, np.asarray(reach, dtype=float), scene.edge_grid("view")))[0]
-    q, j = index.query(hulls[ask], "dwithin", reach[ask])
+        clear = point_hulls_clear(np.ascontiguousarray(pts, dtype=float), np.asarray(reach, dtype=float),
+                                  scene.edge_grid("view"))
+        ask = np.nonzero(~clear)[0]
+    q, j = index.query(_hulls(pts[ask]), "dwithin", reach[ask])
     return ask[q] * nv + j
 
 
