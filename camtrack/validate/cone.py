@@ -87,13 +87,6 @@ def _hulls(pts: np.ndarray) -> np.ndarray:
     return shapely.convex_hull(shapely.linestrings(pts))
 
 
-def _enclosures(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, width: float):
-    """The two half-cone hulls (each an array of geometries) and ``eps`` of sub-intervals
-    ``[a, b]`` of intervals ``k``."""
-    p1, p2, eps = _enclosure_points(mo, k, a, b, width)
-    return _hulls(p1), _hulls(p2), eps
-
-
 def _near(mo: Motion, index: Pieces, width: float) -> np.ndarray:
     """The intervals whose cones may come near a view-blocking obstacle: those whose box
     around both enclosures (grown by ``eps + CONE_TOL``) meets one. Every other interval is
@@ -122,15 +115,28 @@ def _eps(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, width: float) 
     return (width / 2) * (b - a) ** 2 / 8 * m
 
 
-def _unproved(mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, j: np.ndarray, geoms: np.ndarray,
-              width: float) -> tuple[np.ndarray, np.ndarray]:
+def _unproved(scene: Scene, mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndarray, j: np.ndarray,
+              geoms: np.ndarray, width: float, quick: bool) -> tuple[np.ndarray, np.ndarray]:
     """Which sub-intervals' enclosures come within ``eps + CONE_TOL`` of their obstacle ``j``,
     and which of them never can be proved: ``eps`` is infinite where the camera comes
-    within ``TOL`` of the guide, and stays so in the half holding that instant."""
-    h1, h2, eps = _enclosures(mo, k, a, b, width)
+    within ``TOL`` of the guide, and stays so in the half holding that instant. ``quick``:
+    enclosures the compiled test proves clear of the whole view-blocking region are not
+    measured against their obstacle (:func:`_near_pairs`)."""
+    p1, p2, eps = _enclosure_points(mo, k, a, b, width)
     lim = eps + CONE_TOL
     hopeless = ~np.isfinite(eps)
-    return (shapely.distance(h1, geoms[j]) <= lim) | (shapely.distance(h2, geoms[j]) <= lim) | hopeless, hopeless
+    still = hopeless.copy()
+    ask = np.arange(len(k))
+    if quick and len(k):
+        from camtrack.kernels.hulls import point_hulls_clear
+
+        grid = scene.edge_grid("view")
+        both = point_hulls_clear(p1, lim, grid) & point_hulls_clear(p2, lim, grid)
+        ask = np.nonzero(~both)[0]
+    near = (shapely.distance(_hulls(p1[ask]), geoms[j[ask]]) <= lim[ask]) | \
+        (shapely.distance(_hulls(p2[ask]), geoms[j[ask]]) <= lim[ask])
+    still[ask] |= near
+    return still, hopeless
 
 
 def _end_hits(scene: Scene, mo: Motion, index: Pieces, width: float, quick: bool) -> list[tuple[int, float, int]]:
@@ -215,7 +221,7 @@ def _near_violations(scene: Scene, mo: Motion, index: Pieces, width: float, out:
         key, a, b, mid = _drop_found(found, key, a, b, mid)
         key = np.concatenate([key, key])
         a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
-        still, hopeless = _unproved(mo, key // nv, a, b, key % nv, geoms, width)
+        still, hopeless = _unproved(scene, mo, key // nv, a, b, key % nv, geoms, width, quick)
         for i in np.nonzero(hopeless)[0].tolist():  # the pair stays unproved whatever the depth: stop now
             found.setdefault(int(key[i]), ((a[i] + b[i]) / 2, "depth"))
         key, a, b = key[still], a[still], b[still]
