@@ -87,18 +87,26 @@ def _hulls(pts: np.ndarray) -> np.ndarray:
     return shapely.convex_hull(shapely.linestrings(pts))
 
 
-def _near(mo: Motion, index: Pieces, width: float) -> np.ndarray:
+def _near(scene: Scene, mo: Motion, index: Pieces, width: float, quick: bool) -> np.ndarray:
     """The intervals whose cones may come near a view-blocking obstacle: those whose box
     around both enclosures (grown by ``eps + CONE_TOL``) meets one. Every other interval is
-    proved clear (its enclosures lie in the box)."""
+    proved clear (its enclosures lie in the box). ``quick``: the box not grown, but proved
+    farther than that from the whole region by the compiled test (:func:`_near_pairs`)."""
     k = np.arange(mo.m)
     z, o = np.zeros(mo.m), np.ones(mo.m)
     tri = np.concatenate([cone_triangles(mo.c0, mo.g0, width), cone_triangles(mo.c1, mo.g1, width)], axis=1)
     grow = np.where(np.isfinite(eps := _eps(mo, k, z, o, width)), eps, np.inf) + CONE_TOL
-    lo, hi = tri.min(axis=1) - grow[:, None], tri.max(axis=1) + grow[:, None]
     finite = np.isfinite(grow)
-    boxes = shapely.box(lo[finite, 0], lo[finite, 1], hi[finite, 0], hi[finite, 1])
-    hit = np.unique(index.query(boxes, "intersects")[0])
+    if quick:  # the boxes the compiled test proves farther than grow from the whole region
+        from camtrack.kernels.hulls import point_hulls_clear
+
+        lo, hi = tri.min(axis=1)[finite], tri.max(axis=1)[finite]
+        corners = np.stack([lo, np.column_stack([hi[:, 0], lo[:, 1]]), hi, np.column_stack([lo[:, 0], hi[:, 1]])], axis=1)
+        hit = np.nonzero(~point_hulls_clear(corners, grow[finite], scene.edge_grid("view")))[0]
+    else:
+        lo, hi = tri.min(axis=1) - grow[:, None], tri.max(axis=1) + grow[:, None]
+        boxes = shapely.box(lo[finite, 0], lo[finite, 1], hi[finite, 0], hi[finite, 1])
+        hit = np.unique(index.query(boxes, "intersects")[0])
     return np.union1d(k[finite][hit], k[~finite])
 
 
@@ -180,7 +188,7 @@ def cone_interval_violations(scene: Scene, mo: Motion, width: float, out: list[V
     if not view or mo.m == 0:
         return
     index = pieces(scene, "view")
-    near = _near(mo, index, width)
+    near = _near(scene, mo, index, width, quick)
     found: list[Violation] = []
     if len(near):
         _near_violations(scene, mo.subset(near), index, width, found, depth, max_pieces, quick)
