@@ -145,7 +145,7 @@ def move_codes(problem: TrackingProblem, k: np.ndarray, phi0: np.ndarray, l0: np
     target = np.column_stack([tr.xy[kk], tr.theta[kk]])
     mo = Motion.from_arrays(tr.t[kk], target, camera).subset(np.arange(0, 2 * m, 2))
     out: list = []
-    capsule_violations(problem.scene, mo, "camera", p.camera_radius, out)
+    capsule_violations(problem.scene, mo, "camera", p.camera_radius, out, quick=True)
     cone_interval_violations(problem.scene, mo, p.must_see_width, out, depth=PROOF_CONE_DEPTH,
                              max_pieces=PROOF_CONE_PIECES, quick=True)
     range_interval_violations(mo, p, out)

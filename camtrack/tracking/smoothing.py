@@ -186,7 +186,7 @@ def camera_interval_failures(scene: Scene, t: np.ndarray, target: np.ndarray, ca
     out: list = []
     range_interval_violations(mo, p, out)
     speed_interval_violations(mo, p, out)
-    capsule_violations(scene, mo, "camera", p.camera_radius, out)
+    capsule_violations(scene, mo, "camera", p.camera_radius, out, quick=True)
     failed = np.zeros(mo.m, dtype=bool)
     failed[[v.interval for v in out if v.interval is not None]] = True
     rest = np.nonzero(~failed)[0]

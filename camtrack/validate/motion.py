@@ -225,11 +225,15 @@ def speed_interval_violations(mo: Motion, p: Params, out: list[Violation]) -> No
                                       f"faster than v_max = {p.v_max}", None, None, int(k)))
 
 
-def capsule_violations(scene: Scene, mo: Motion, which: str, radius: float, out: list[Violation]) -> None:
+def capsule_violations(scene: Scene, mo: Motion, which: str, radius: float, out: list[Violation], *,
+                       quick: bool = False) -> None:
     """The ``which`` ("guide" or "camera") disc swept along each interval: inside the bounds
     (both end discs inside) and at distance >= ``radius`` from every motion-blocking obstacle
     (with ``radius`` 0, not meeting it); the instant named is the segment's point nearest the
-    obstacle, or the middle of the longest piece of the segment inside it."""
+    obstacle, or the middle of the longest piece of the segment inside it. ``quick`` (the
+    planners' proofs): segments the compiled test proves farther than ``radius`` from the
+    whole motion-blocking region (:func:`camtrack.kernels.hulls.point_hulls_clear`, with a
+    margin) skip the exact query; the validator keeps to shapely alone."""
     p0, p1 = (mo.g0, mo.g1) if which == "guide" else (mo.c0, mo.c1)
     xmin, ymin, xmax, ymax = scene.bounds
     for end, xy in ((0.0, p0), (1.0, p1)):
@@ -246,7 +250,14 @@ def capsule_violations(scene: Scene, mo: Motion, which: str, radius: float, out:
     segs = shapely.linestrings(np.stack([p0, p1], axis=1))
     still = length == 0  # a zero-length segment is its end point (a LineString would be invalid)
     segs[still] = shapely.points(p0[still])
-    si, oi = index.query(segs, "dwithin", radius) if radius > 0 else index.query(segs, "intersects")
+    ask = np.arange(mo.m)
+    if quick:
+        from camtrack.kernels.hulls import point_hulls_clear  # numba, for the planners' proofs only
+
+        ends = np.ascontiguousarray(np.stack([p0, p1], axis=1), dtype=float)
+        ask = np.nonzero(~point_hulls_clear(ends, np.full(mo.m, float(radius)), scene.edge_grid("motion")))[0]
+    si, oi = index.query(segs[ask], "dwithin", radius) if radius > 0 else index.query(segs[ask], "intersects")
+    si = ask[si]
     if len(si) == 0:
         return
     d = shapely.distance(segs[si], geoms[oi])
