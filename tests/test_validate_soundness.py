@@ -175,3 +175,25 @@ def test_an_obstacle_on_the_cone_of_any_instant_is_reported(case):
     for v in found:
         if not v.unproved:
             assert _at(scene, np.array([0.0, 0.5]), target, camera, p, 0, v.tau)["occlusion"]
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(cases())
+def test_quick_proofs_report_what_the_validator_reports(case):
+    """The planners' proofs switch on compiled quick tests of clear space
+    (camtrack/kernels/hulls.py) before the exact queries; they must find exactly the
+    violations the validator's shapely-only path finds, interval for interval."""
+    from camtrack.validate.cone import cone_interval_violations
+    from camtrack.validate.motion import Motion, capsule_violations
+
+    scene, t, target, camera, p = case
+    mo = Motion.from_arrays(t, target, camera)
+    for quick in (False, True):
+        cone, disc = [], []
+        cone_interval_violations(scene, mo, p.must_see_width, cone, quick=quick)
+        capsule_violations(scene, mo, "camera", p.camera_radius, disc, quick=quick)
+        got = [(v.check, v.message, v.interval, v.tau, v.obstacle, v.unproved) for v in cone + disc]
+        if not quick:
+            want = got
+    assert got == want
+    event(f"violations: {len(want) > 0}")
