@@ -13,7 +13,8 @@ outer fifth of the cone (target <= 10 % centred), largest angular rate. The figu
 A scene is planned with its defaults, as ``plan_tour`` does with no params given
 (:func:`camtrack.defaults.scene_defaults`: its tour's stated params over its scale's set).
 
-Writes ``benchmarks/results/quality.json``, prints a markdown table on stdout, and draws
+Writes ``benchmarks/results/quality.json`` (with ``--scenes``, ``quality-<names>.json``, so
+that a look at a few scenes leaves the full table alone), prints a markdown table on stdout, and draws
 the factory tour before and after (``docs/factory-paper.png``, ``docs/factory-default.png``).
 
 Usage: python benchmarks/bench_quality.py [--scenes a,b] [--no-pictures]
@@ -159,7 +160,9 @@ def main(argv: list[str]) -> int:
                 r = rows[-1]
                 log(f"{name} {case} {config}: {r['status']} {r['planning_ms']:.0f} ms, {r['violations']} violations")
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "quality.json").write_text(json.dumps({"rows": rows}, indent=1) + "\n", encoding="utf-8")
+    # a few scenes are a look, not the table: they keep out of the full run's file
+    out = OUT / ("quality.json" if not args.scenes else f"quality-{'-'.join(names)}.json")
+    out.write_text(json.dumps({"rows": rows}, indent=1) + "\n", encoding="utf-8")
     print(table(rows))
     print()
     print(summary(rows))
