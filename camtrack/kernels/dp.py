@@ -11,8 +11,8 @@ its source ``q - (di * (n_l + 2) + dj)``: one constant offset over the whole sli
 each move is one loop over aligned rows without branches, which the compiler vectorises
 (:func:`relax_rows`). On paper-fig4 under the direction weight this runs 2.1 to 2.5 times
 as fast as a loop over the targets and their 9 moves with the checks on the winning ones
-(its former form), with the same plans; the rows are filled and read back without branches too. Each slice's cameras are computed once and are the
-next slice's sources.
+(its former form), with the same plans; the rows are filled and read back without
+branches too. Each slice's cameras are computed once and are the next slice's sources.
 """
 
 from __future__ import annotations

@@ -101,7 +101,8 @@ def _near(scene: Scene, mo: Motion, index: Pieces, width: float, quick: bool) ->
         from camtrack.kernels.hulls import point_hulls_clear
 
         lo, hi = tri.min(axis=1)[finite], tri.max(axis=1)[finite]
-        corners = np.stack([lo, np.column_stack([hi[:, 0], lo[:, 1]]), hi, np.column_stack([lo[:, 0], hi[:, 1]])], axis=1)
+        corners = np.stack([lo, np.column_stack([hi[:, 0], lo[:, 1]]), hi, np.column_stack([lo[:, 0], hi[:, 1]])],
+                           axis=1)
         hit = np.nonzero(~point_hulls_clear(corners, grow[finite], scene.edge_grid("view")))[0]
     else:
         lo, hi = tri.min(axis=1) - grow[:, None], tri.max(axis=1) + grow[:, None]
@@ -163,15 +164,17 @@ def _end_hits(scene: Scene, mo: Motion, index: Pieces, width: float, quick: bool
         offs = np.arange(0, 4 * len(uniq) + 1, 4, dtype=np.int64)
         clear = hulls_clear(rings.reshape(-1, 2), offs, np.zeros(len(uniq)), scene.edge_grid("view"))
         ask = np.nonzero(~clear)[0]
-    u, j = index.query(shapely.polygons(rings[ask]), "intersects")
+    u, j = index.query(shapely.polygons(rings[ask]), "intersects")  # sorted by cone, then obstacle
     u = ask[u]
-    hits: dict[int, list[int]] = {}
-    for uu, jj in zip(u.tolist(), j.tolist()):
-        hits.setdefault(uu, []).append(jj)
+    count = np.bincount(u, minlength=len(uniq))
+    first = np.cumsum(count) - count  # each cone's first pair
     out = []
-    for half, tau in ((0, 0.0), (1, 1.0)):  # the order of before: every interval's start, then its end
-        for kk in range(mo.m):
-            out += [(kk, tau, jj) for jj in hits.get(int(inverse[half * mo.m + kk]), ())]
+    for half, tau in ((0, 0.0), (1, 1.0)):  # every interval's start, then its end, as one query per end gave
+        cone = inverse.reshape(-1)[half * mo.m:(half + 1) * mo.m]
+        n = count[cone]
+        k = np.repeat(np.arange(mo.m), n)
+        pick = np.repeat(first[cone] - (np.cumsum(n) - n), n) + np.arange(int(n.sum()))
+        out += [(kk, tau, jj) for kk, jj in zip(k.tolist(), j[pick].tolist())]
     return out
 
 
