@@ -364,20 +364,27 @@ def _occlusion(cx, cy, tx, ty, width, v, v_local, n_local, tri_x, tri_y):
     bx1 = max(tri_x[0], max(tri_x[1], tri_x[2])) + 2 * DELTA
     by0 = min(tri_y[0], min(tri_y[1], tri_y[2])) - 2 * DELTA
     by1 = max(tri_y[0], max(tri_y[1], tri_y[2])) + 2 * DELTA
+    flat = orient(tri_x[0], tri_y[0], tri_x[1], tri_y[1], tri_x[2], tri_y[2]) == 0.0
     unsure = False
     for k in range(n_local):
         e = v_local[k]
         if v.bbox[e, 0] > bx1 or v.bbox[e, 2] < bx0 or v.bbox[e, 1] > by1 or v.bbox[e, 3] < by0:
             continue
         ax, ay, ex, ey = v.edges[e, 0], v.edges[e, 1], v.edges[e, 2], v.edges[e, 3]
-        if _clip_hits(ax, ay, ex, ey, tri_x, tri_y, DELTA):
-            return OCCLUSION
-        if not unsure:
+        if flat:  # no area: the clips say nothing, the distance decides
             dmin = min(segment_segment(ax, ay, ex, ey, tri_x[0], tri_y[0], tri_x[1], tri_y[1]),
                        min(segment_segment(ax, ay, ex, ey, tri_x[1], tri_y[1], tri_x[2], tri_y[2]),
                            segment_segment(ax, ay, ex, ey, tri_x[2], tri_y[2], tri_x[0], tri_y[0])))
-            if dmin <= 4 * DELTA or _clip_hits(ax, ay, ex, ey, tri_x, tri_y, -4 * DELTA):
-                unsure = True
+            unsure = unsure or dmin <= 4 * DELTA
+            continue
+        # the triangle grown by 4 DELTA holds every point within 4 DELTA of it, and the one
+        # shrunk by DELTA lies inside it: an edge missing the grown one neither hits nor is
+        # near (no distances needed); one meeting it hits or leaves the cone unsure
+        if not _clip_hits(ax, ay, ex, ey, tri_x, tri_y, -4 * DELTA):
+            continue
+        if _clip_hits(ax, ay, ex, ey, tri_x, tri_y, DELTA):
+            return OCCLUSION
+        unsure = True
     if unsure:
         return AMBIGUOUS
     # no edge meets the cone: it is wholly inside or outside the view region
