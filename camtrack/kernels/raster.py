@@ -15,8 +15,8 @@ import math
 import numba as nb
 import numpy as np
 
-from camtrack.kernels.edges import (AMBIGUOUS, BOUNDS, COLLISION, LEGAL, OCCLUSION, collision_code, cone_code,
-                                    point_segment_distance)
+from camtrack.kernels.edges import (AMBIGUOUS, BOUNDS, COLLISION, DELTA, LEGAL, OCCLUSION, collision_code,
+                                    cone_code, point_segment_distance)
 from camtrack.kernels.packs import bearing, camera_xy
 
 __all__ = ["bisect_cones", "column_prechecks", "distance_field", "ray_pass"]
@@ -286,6 +286,7 @@ def bisect_cones(open_, ok, out, tx, ty, theta, phi, l, width, v, kidx, offs, it
     tested = np.zeros(n_l, dtype=np.bool_)
     tri_x = np.empty(3)
     tri_y = np.empty(3)
+    sub = np.empty(len(items), dtype=items.dtype)
     for p in range(P):
         has = False
         for j in range(n_l):
@@ -303,6 +304,9 @@ def bisect_cones(open_, ok, out, tx, ty, theta, phi, l, width, v, kidx, offs, it
                 else:
                     hi_clear = j
         loc = items[offs[kidx[p]]:offs[kidx[p] + 1]]
+        # every cone tested lies in the farthest one left open (a farther apex contains the
+        # nearer cone): only the edges whose box meets that cone's box can meet them
+        n_sub = _edges_near_cone(loc, v, tx[p], ty[p], theta[p], phi[p], l[lo_block - 1], width, sub)
         while True:
             n_c = 0
             for j in range(hi_clear + 1, lo_block):
@@ -321,7 +325,7 @@ def bisect_cones(open_, ok, out, tx, ty, theta, phi, l, width, v, kidx, offs, it
             tested[pick] = True
             n_tested[0] += 1
             cx, cy = camera_xy(tx[p], ty[p], theta[p], phi[p], l[pick])
-            code = cone_code(cx, cy, tx[p], ty[p], width, v, loc, len(loc), tri_x, tri_y)
+            code = cone_code(cx, cy, tx[p], ty[p], width, v, sub, n_sub, tri_x, tri_y)
             if code == OCCLUSION:
                 lo_block = pick
             elif code == LEGAL:
@@ -332,3 +336,27 @@ def bisect_cones(open_, ok, out, tx, ty, theta, phi, l, width, v, kidx, offs, it
             if open_[p, j] and not amb[p, j] and j >= lo_block:
                 out[p, j] = OCCLUSION
     return amb
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _edges_near_cone(loc, v, tx, ty, theta, phi, l, width, sub):
+    """The edges of ``loc`` whose bounding box meets the box of the cone at ``(phi, l)``
+    grown by ``8 * DELTA`` (four times the margin of the exact test's own box check) and a
+    rounding allowance for the coordinates' magnitude (the nearer cones of the column are
+    computed apart), into ``sub``; returns their count."""
+    cx, cy = camera_xy(tx, ty, theta, phi, l)
+    dx, dy = tx - cx, ty - cy
+    norm = math.sqrt(dx * dx + dy * dy)
+    if not norm > 0.0:  # no cone: every edge (the exact test answers without them)
+        sub[:len(loc)] = loc
+        return len(loc)
+    ox, oy = abs(dy / norm * (width / 2)), abs(dx / norm * (width / 2))
+    g = 8 * DELTA + 1e-12 * (1.0 + abs(cx) + abs(cy) + abs(tx) + abs(ty) + l)
+    bx0, bx1 = min(cx, tx - ox) - g, max(cx, tx + ox) + g
+    by0, by1 = min(cy, ty - oy) - g, max(cy, ty + oy) + g
+    n = 0
+    for e in loc:
+        if not (v.bbox[e, 0] > bx1 or v.bbox[e, 2] < bx0 or v.bbox[e, 1] > by1 or v.bbox[e, 3] < by0):
+            sub[n] = e
+            n += 1
+    return n
