@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import shapely
 
-from camtrack.kernels.hulls import CLEAR_MARGIN, hulls_clear, point_hulls_clear
+from camtrack.kernels.hulls import CLEAR_MARGIN, point_hulls_clear
 from camtrack.scene import Scene
 
 
@@ -55,16 +55,21 @@ def test_point_hulls_clear_is_sound_and_useful(seed):
     assert clear.any() and (~clear).any()
 
 
-def test_hulls_clear_on_rings_matches_points():
+def test_kernel_hulls_match_shapely_hulls():
+    """The hull the kernel finds from six points gets the verdict the hull shapely builds
+    gets (its vertices as the point set, padded with its first vertex)."""
     scene = _scene(3)
     rng = np.random.default_rng(7)
     pts = _point_sets(rng, 500)
     hulls = shapely.convex_hull(shapely.multipoints(pts))
     xy, owner = shapely.get_coordinates(hulls, return_index=True)
-    offs = np.searchsorted(owner, np.arange(len(hulls) + 1)).astype(np.int64)
+    verts = np.repeat(xy[np.searchsorted(owner, np.arange(len(pts)))][:, None, :], 7, axis=1)
+    for h in range(len(pts)):
+        own = xy[owner == h]
+        verts[h, :len(own)] = own
     reach = np.full(len(pts), 1.0)
     grid = scene.edge_grid("view")
-    assert np.array_equal(hulls_clear(xy, offs, reach, grid), point_hulls_clear(pts, reach, grid))
+    assert np.array_equal(point_hulls_clear(verts, reach, grid), point_hulls_clear(pts, reach, grid))
 
 
 def test_a_hull_inside_an_obstacle_or_around_one_is_not_clear():

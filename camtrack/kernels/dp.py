@@ -150,12 +150,12 @@ def dp_slice(k, c_prev, codes, tr, lim, c, from_start, c_new, back_row, fb, pad)
     lo, hi = slice_span(fb, kp, n)
     g = (tr.txy[kp, 0], tr.txy[kp, 1], tr.txy[k, 0], tr.txy[k, 1])
     q0, q1 = w + 1, len(cp) - w - 1  # every target with its 9 sources inside the layout
+    has_fb = lo < hi  # forbidden moves leave this slice: the winners are looked up
     m = 0
     for di in range(-1, 2):
         for dj in range(-1, 2):
             r0 = q0 - (di * w + dj)
             r1 = r0 + (q1 - q0)
-            has_fb = lo < hi  # forbidden moves leave this slice: the winners are looked up
             if has_fb:
                 kept, kept_m = best[q0:q1].copy(), bm[q0:q1].copy()
             relax_rows(cp[r0:r1], pad[PREV_X, r0:r1], pad[PREV_Y, r0:r1], pad[CAM_X, q0:q1], pad[CAM_Y, q0:q1],

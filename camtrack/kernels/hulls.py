@@ -1,7 +1,7 @@
 """Convex hulls proved far from a region, compiled: the planners' quick answer before the
-exact distance queries of the cone proofs (:mod:`camtrack.validate.cone`).
+exact queries of the proofs between samples (:func:`camtrack.validate.pieces.surely_clear`).
 
-A hull (a convex polygon as a closed ring, or a segment, or a point) is *clear* of a
+A hull (found from its points as a closed ring, or a segment, or a point) is *clear* of a
 polygonal region at distance ``r`` when no edge of the region's boundary comes within
 ``r`` of it and the hull is not inside the region. Both are decided on the region's
 bucketed edges (:class:`camtrack.kernels.edges.EdgeGrid`): the edges in the cells the
@@ -19,7 +19,7 @@ import numpy as np
 
 from camtrack.kernels.edges import orient, point_inside, point_segment, segment_segment
 
-__all__ = ["CLEAR_MARGIN", "hulls_clear", "point_hulls_clear"]
+__all__ = ["CLEAR_MARGIN", "point_hulls_clear"]
 
 #: Distance (scene units) a hull must keep beyond ``r`` to be called clear.
 CLEAR_MARGIN = 1e-7
@@ -76,30 +76,6 @@ def _hull_clear(xy, a, b, r, g):
     return True
 
 
-@nb.njit(cache=True, nogil=True)
-def hulls_clear(xy, offs, reach, g):
-    """Which hulls are clear of the region of ``g`` at their distance (module docstring).
-
-    Parameters
-    ----------
-    xy : ndarray, shape (V, 2)
-        The hulls' vertices: hull ``h`` is ``xy[offs[h]:offs[h + 1]]`` (a polygon as a closed
-        ring, a segment's two ends or a point).
-    offs : ndarray of int64, shape (H + 1,)
-    reach : ndarray, shape (H,)
-    g : EdgeGrid
-
-    Returns
-    -------
-    ndarray of bool, shape (H,)
-    """
-    n = len(offs) - 1
-    out = np.zeros(n, dtype=np.bool_)
-    for h in range(n):
-        out[h] = _hull_clear(xy, offs[h], offs[h + 1], reach[h] + CLEAR_MARGIN, g)
-    return out
-
-
 @nb.njit(cache=True, inline="always")
 def _convex_ring(pts, ring):
     """The convex hull of the points ``pts`` (P, 2) into ``ring`` (2 P + 1 rows), by Andrew's
@@ -134,12 +110,20 @@ def _convex_ring(pts, ring):
 
 @nb.njit(cache=True, nogil=True)
 def point_hulls_clear(pts, reach, g):
-    """:func:`hulls_clear` of the convex hulls of point sets ``pts`` (H, P, 2), each found
-    here (:func:`_convex_ring`) rather than built by shapely.
+    """Which convex hulls of the point sets ``pts`` are clear of the region of ``g`` at their
+    distance (module docstring), each hull found here (:func:`_convex_ring`) rather than
+    built by shapely.
+
+    Parameters
+    ----------
+    pts : ndarray, shape (H, P, 2)
+    reach : ndarray, shape (H,)
+    g : EdgeGrid
 
     Returns
     -------
     ndarray of bool, shape (H,)
+        False too for a point set with a non-finite coordinate.
     """
     n, m = pts.shape[0], pts.shape[1]
     out = np.zeros(n, dtype=np.bool_)

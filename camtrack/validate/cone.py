@@ -56,7 +56,7 @@ import shapely
 from camtrack.geometry import cone_triangles
 from camtrack.scene import Scene
 from camtrack.validate.motion import Motion
-from camtrack.validate.pieces import Pieces, pieces
+from camtrack.validate.pieces import Pieces, pieces, surely_clear
 from camtrack.validate.report import Violation
 from camtrack.validate.samples import TOL
 
@@ -98,12 +98,10 @@ def _near(scene: Scene, mo: Motion, index: Pieces, width: float, quick: bool) ->
     grow = np.where(np.isfinite(eps := _eps(mo, k, z, o, width)), eps, np.inf) + CONE_TOL
     finite = np.isfinite(grow)
     if quick:  # the boxes the compiled test proves farther than grow from the whole region
-        from camtrack.kernels.hulls import point_hulls_clear
-
         lo, hi = tri.min(axis=1)[finite], tri.max(axis=1)[finite]
         corners = np.stack([lo, np.column_stack([hi[:, 0], lo[:, 1]]), hi, np.column_stack([lo[:, 0], hi[:, 1]])],
                            axis=1)
-        hit = np.nonzero(~point_hulls_clear(corners, grow[finite], scene.edge_grid("view")))[0]
+        hit = np.nonzero(~surely_clear(scene, "view", corners, grow[finite]))[0]
     else:
         lo, hi = tri.min(axis=1) - grow[:, None], tri.max(axis=1) + grow[:, None]
         boxes = shapely.box(lo[finite, 0], lo[finite, 1], hi[finite, 0], hi[finite, 1])
@@ -136,12 +134,8 @@ def _unproved(scene: Scene, mo: Motion, k: np.ndarray, a: np.ndarray, b: np.ndar
     hopeless = ~np.isfinite(eps)
     still = hopeless.copy()
     ask = np.arange(len(k))
-    if quick and len(k):
-        from camtrack.kernels.hulls import point_hulls_clear
-
-        grid = scene.edge_grid("view")
-        both = point_hulls_clear(p1, lim, grid) & point_hulls_clear(p2, lim, grid)
-        ask = np.nonzero(~both)[0]
+    if quick:
+        ask = np.nonzero(~(surely_clear(scene, "view", p1, lim) & surely_clear(scene, "view", p2, lim)))[0]
     near = (shapely.distance(_hulls(p1[ask]), geoms[j[ask]]) <= lim[ask]) | \
         (shapely.distance(_hulls(p2[ask]), geoms[j[ask]]) <= lim[ask])
     still[ask] |= near
@@ -156,15 +150,11 @@ def _end_hits(scene: Scene, mo: Motion, index: Pieces, width: float, quick: bool
     ends = np.concatenate([np.column_stack([mo.g0, mo.c0]), np.column_stack([mo.g1, mo.c1])])
     uniq, inverse = np.unique(ends, axis=0, return_inverse=True)
     tri = cone_triangles(uniq[:, 2:], uniq[:, :2], width)
-    rings = np.concatenate([tri, tri[:, :1]], axis=1)
     ask = np.arange(len(uniq))
-    if quick and len(uniq):  # the cones the compiled test proves clear of the region: no query
-        from camtrack.kernels.hulls import hulls_clear
-
-        offs = np.arange(0, 4 * len(uniq) + 1, 4, dtype=np.int64)
-        clear = hulls_clear(rings.reshape(-1, 2), offs, np.zeros(len(uniq)), scene.edge_grid("view"))
-        ask = np.nonzero(~clear)[0]
-    u, j = index.query(shapely.polygons(rings[ask]), "intersects")  # sorted by cone, then obstacle
+    if quick:  # the cones the compiled test proves clear of the region: no query
+        ask = np.nonzero(~surely_clear(scene, "view", tri, 0.0))[0]
+    u, j = index.query(shapely.polygons(np.concatenate([tri[ask], tri[ask, :1]], axis=1)), "intersects")
+    # the pairs come sorted by cone, then obstacle
     u = ask[u]
     count = np.bincount(u, minlength=len(uniq))
     first = np.cumsum(count) - count  # each cone's first pair
@@ -254,16 +244,10 @@ def _near_violations(scene: Scene, mo: Motion, index: Pieces, width: float, out:
 def _near_pairs(scene: Scene, index: Pieces, pts: np.ndarray, reach: np.ndarray, quick: bool) -> np.ndarray:
     """Keys ``interval * n_obstacles + obstacle`` of the hulls of the point sets ``pts``
     (H, 6, 2) within ``reach`` (H,) of an obstacle. ``quick``: the hulls the compiled test
-    proves clear of every view-blocking obstacle (:func:`camtrack.kernels.hulls.point_hulls_clear`,
+    proves clear of every view-blocking obstacle (:func:`camtrack.validate.pieces.surely_clear`,
     with a margin) are neither built nor queried."""
     nv = len(scene.view_obstacles)
-    ask = np.arange(len(pts))
-    if quick and len(pts):
-        from camtrack.kernels.hulls import point_hulls_clear  # numba, for the planners' proofs only
-
-        clear = point_hulls_clear(np.ascontiguousarray(pts, dtype=float), np.asarray(reach, dtype=float),
-                                  scene.edge_grid("view"))
-        ask = np.nonzero(~clear)[0]
+    ask = np.nonzero(~surely_clear(scene, "view", pts, reach))[0] if quick else np.arange(len(pts))
     q, j = index.query(_hulls(pts[ask]), "dwithin", reach[ask])
     return ask[q] * nv + j
 

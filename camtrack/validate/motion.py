@@ -41,7 +41,7 @@ import shapely
 from camtrack.geometry import wrap_angle
 from camtrack.params import Params
 from camtrack.scene import Scene
-from camtrack.validate.pieces import pieces
+from camtrack.validate.pieces import pieces, surely_clear
 from camtrack.validate.report import Violation
 from camtrack.validate.samples import TOL
 
@@ -232,7 +232,7 @@ def capsule_violations(scene: Scene, mo: Motion, which: str, radius: float, out:
     (with ``radius`` 0, not meeting it); the instant named is the segment's point nearest the
     obstacle, or the middle of the longest piece of the segment inside it. ``quick`` (the
     planners' proofs): segments the compiled test proves farther than ``radius`` from the
-    whole motion-blocking region (:func:`camtrack.kernels.hulls.point_hulls_clear`, with a
+    whole motion-blocking region (:func:`camtrack.validate.pieces.surely_clear`, with a
     margin) skip the exact query; the validator keeps to shapely alone."""
     p0, p1 = (mo.g0, mo.g1) if which == "guide" else (mo.c0, mo.c1)
     xmin, ymin, xmax, ymax = scene.bounds
@@ -250,12 +250,8 @@ def capsule_violations(scene: Scene, mo: Motion, which: str, radius: float, out:
     segs = shapely.linestrings(np.stack([p0, p1], axis=1))
     still = length == 0  # a zero-length segment is its end point (a LineString would be invalid)
     segs[still] = shapely.points(p0[still])
-    ask = np.arange(mo.m)
-    if quick:
-        from camtrack.kernels.hulls import point_hulls_clear  # numba, for the planners' proofs only
-
-        ends = np.ascontiguousarray(np.stack([p0, p1], axis=1), dtype=float)
-        ask = np.nonzero(~point_hulls_clear(ends, np.full(mo.m, float(radius)), scene.edge_grid("motion")))[0]
+    ask = np.nonzero(~surely_clear(scene, "motion", np.stack([p0, p1], axis=1), radius))[0] if quick \
+        else np.arange(mo.m)
     si, oi = index.query(segs[ask], "dwithin", radius) if radius > 0 else index.query(segs[ask], "intersects")
     si = ask[si]
     if len(si) == 0:

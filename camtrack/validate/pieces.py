@@ -23,7 +23,7 @@ import shapely
 
 from camtrack.scene import Obstacle, Scene
 
-__all__ = ["Pieces", "pieces"]
+__all__ = ["Pieces", "pieces", "surely_clear"]
 
 
 class Pieces:
@@ -79,3 +79,18 @@ def pieces(scene: Scene, kind: str) -> Pieces:
         with _LOCK:
             found = per_scene.setdefault(kind, found)
     return found
+
+
+def surely_clear(scene: Scene, kind: str, pts: np.ndarray, reach: np.ndarray | float) -> np.ndarray:
+    """Which convex hulls of the point sets ``pts`` (H, P, 2) the compiled test
+    (:func:`camtrack.kernels.hulls.point_hulls_clear`) proves farther than ``reach`` (H,) from
+    every ``kind`` obstacle ("motion" or "view"), with a margin: those the exact queries
+    would find nothing for. The planners' quick proofs only; the validator keeps to shapely."""
+    from camtrack.kernels.hulls import point_hulls_clear  # numba: only the planners' proofs ask
+
+    pts = np.ascontiguousarray(pts, dtype=float)
+    reach = np.broadcast_to(np.asarray(reach, dtype=float), (len(pts),)).copy()
+    if len(pts) == 0:
+        return np.zeros(0, dtype=bool)
+    return point_hulls_clear(pts, reach, scene.edge_grid(kind))
+
