@@ -92,10 +92,17 @@ def _cpu() -> float:
 SLOW = {"scene_id": "westport", "planner": "optimal", "params": {"grid": [512, 512], "dphi_deg": 1.0}}
 
 
+#: A plan of about 1.1 s in process (0.28 s with its tables shared), whose legality no other test plans (its camera radius):
+#: its slice tables are not shared, so it cannot finish within a 0.5 s deadline (SLOW with
+#: its tables shared from an earlier test of the same process took 0.39 s).
+SLOWER = {"scene_id": "westport", "planner": "optimal",
+          "params": {"grid": [512, 512], "dphi_deg": 0.9, "camera_radius": 0.23}}
+
+
 def test_deadline_answers_504_and_frees_the_cpu(make_client):
     c = make_client(plan_deadline_s=0.5, timeout_grace_s=1.0, viewer_enabled=False)
     t0 = time.perf_counter()
-    r = c.post("/api/plans", json=SLOW)
+    r = c.post("/api/plans", json=SLOWER)
     took = time.perf_counter() - t0
     assert r.status_code == 504, r.text[:300]
     assert r.json()["detail"]["error"] == "timeout" and "deadline" in r.json()["detail"]["message"]
