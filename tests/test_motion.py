@@ -22,6 +22,7 @@ from camtrack.plan import Plan
 from camtrack.quality import accelerations, motion_quality, reversals
 from camtrack.tracking import view_angles
 from camtrack.tracking.framing import centred_headings
+from camtrack.tracking.relax import relax_motion
 from camtrack.tracking.smoothing import smooth_motion
 from camtrack.planner import track
 from camtrack.validate import interval_violations, validate_plan
@@ -159,7 +160,8 @@ def test_smooth_motion_keeps_the_first_sample_and_the_ranges():
     assert np.array_equal(sm.xy[0], paper.camera[0, :2])
     assert np.all((sm.l >= p.l_min) & (sm.l <= p.l_max))
     assert np.all(np.abs(sm.phi - p.phi0) <= p.phi_half_range)
-    assert np.array_equal(sm.xy, plan.camera[:, :2])
+    # the default plan is this motion, relaxed where samples accelerate more than a_max
+    assert np.array_equal(relax_motion(sc, paper.t, paper.target, sm, p).xy, plan.camera[:, :2])
 
 
 def test_old_plan_documents_without_the_new_fields_still_read():

@@ -158,6 +158,64 @@ def test_warm_up_loads_every_kernel_a_default_plan_uses():
     assert loaded >= 15, out.stdout  # the entry kernels are there to be watched (helpers are compiled into them)
 
 
+def _default_smoothed(sid: str, case: str):
+    """(scene, t, target, params, the motion smoothing's output) of a bundled tour as the
+    default plan makes it (the walking guide), before the relaxation."""
+    scene = camtrack.bundled_scene(sid)
+    plan = camtrack.plan_tour(scene, weights=Weights(**PAPER_CASES[case]),
+                              params=replace(scene_defaults(scene), smooth_motion=False))
+    assert plan.ok
+    sm = smooth_motion(scene, plan.t, plan.target, plan.camera[:, 3], plan.camera[:, 4], plan.params)
+    return scene, plan.t, plan.target, plan.params, sm
+
+
+def test_a_motion_along_the_edge_of_the_legal_region_is_relaxed_too(monkeypatch):
+    """The bookstore under the distance weight: the camera runs along shelf corners, where
+    the proved motion's clearance is 0. The least move (MIN_MOVE grid steps, the exact proof
+    deciding) brings its 95th-percentile acceleration within a_max; the clearance discs
+    alone leave it far above."""
+    scene, t, target, p, sm = _default_smoothed("aws-bookstore", "b-distance")
+    p95 = lambda xy: np.percentile(accelerations(xy, p.time_step), 95)  # noqa: E731
+    out = relax_motion(scene, t, target, sm, p)
+    assert p95(out.xy) <= p.acceleration_bound
+    assert len(_failures(scene, t, target, out.xy, p)) == 0
+    monkeypatch.setattr(relax, "MIN_MOVE", 0.0)
+    pinned = relax_motion(scene, t, target, sm, p)
+    assert p95(pinned.xy) > 1.5 * p.acceleration_bound
+
+
+@pytest.mark.parametrize("sid, case", [("factory", "b-distance"), ("paper-fig3", "c-direction")])
+def test_spikes_are_relaxed_where_the_95th_percentile_is_already_within_the_bound(sid, case):
+    """A plan whose 95th percentile is within a_max but a few samples far above it (a swing
+    where the guide turns, an escape from a moving shadow): the stage runs on those and the
+    largest acceleration drops to less than half, proved at every instant; reversals go
+    with the spikes."""
+    scene, t, target, p, sm = _default_smoothed(sid, case)
+    acc = accelerations(sm.xy, p.time_step)
+    assert np.percentile(acc, 95) <= p.acceleration_bound < acc.max()
+    out = relax_motion(scene, t, target, sm, p)
+    assert relax.excess(out.xy, p) < relax.excess(sm.xy, p)
+    assert accelerations(out.xy, p.time_step).max() < 0.7 * acc.max()
+    assert len(_failures(scene, t, target, out.xy, p)) == 0
+
+
+@pytest.mark.parametrize("sid", ["aws-bookstore", "aws-house", "aws-warehouse", "factory", "houseexpo-home",
+                                 "museum", "paper-fig3", "paper-fig4", "westport"])
+def test_default_plans_meet_the_motion_targets(sid):
+    """Issue 11's targets on every bundled tour and weighting, default planner and
+    parameters: the 95th-percentile acceleration within 0.25 v_max (the default a_max), at
+    most one velocity reversal per 100 samples, the guide in the outer fifth of the frame
+    on at most 10 % of samples."""
+    scene = camtrack.bundled_scene(sid)
+    for case, w in sorted(PAPER_CASES.items()):
+        plan = camtrack.plan_tour(scene, weights=Weights(**w))
+        assert plan.ok, (case, plan.message)
+        s = plan.stats
+        assert s.accel_p95 <= 0.25 * plan.params.v_max * (1 + 1e-9), (case, s.accel_p95 / plan.params.v_max)
+        assert s.reversals_per_100 <= 1.0, (case, s.reversals_per_100)
+        assert s.outer_share <= 0.10, (case, s.outer_share)
+
+
 def test_hard_turns_of_a_short_tour():
     """A tour shorter than the reach around a hard turn: every sample is near it."""
     from camtrack.params import Params

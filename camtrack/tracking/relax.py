@@ -6,8 +6,8 @@ grid steps accelerate hard: in small rooms the 95th-percentile acceleration stay
 to 3 v_max while the fully smoothed path has 0.1 to 0.6. This stage moves the samples
 within :data:`REACH_S` of one accelerating more than ``a_max`` (nothing else), without
 leaving the legal region, in passes of three steps (each pass from the last one's motion,
-whose clearances are new; at most :data:`PASSES`, until the 95th percentile is within
-``a_max``):
+whose clearances are new; at most :data:`PASSES`, until no sample accelerates more than
+``a_max`` or a pass no longer lowers the excess, :func:`excess`):
 
 1. **Clearances.** For every interval ``(k, k + 1)`` of the proved trajectory ``q``: the
    distance ``c_k`` from the convex hull of its two visibility cones to the view-blocking
@@ -19,7 +19,10 @@ whose clearances are new; at most :data:`PASSES`, until the 95th percentile is w
    so the cone stays about inside the hull's ``delta * (1 + h / l_min)``-neighbourhood.
    Sample ``k`` may move within the disc of radius ``r_k = SAFETY * min(c_(k-1), c_k) /
    (1 + h / l_min)`` around ``q_k``, no farther than the distance and direction ranges
-   allow and than :data:`MAX_MOVE` grid steps; the first sample does not move.
+   allow and than :data:`MAX_MOVE` grid steps, but at least :data:`MIN_MOVE` grid steps
+   (a trajectory that touches an obstacle has clearance 0 there: the search's optimum
+   often runs along the edge of the legal region, and the disc alone would pin it; step 3
+   is the proof either way); the first sample does not move.
 2. **Minimise.** ``sum_k max(0, |p_(k-1) - 2 p_k + p_(k+1)| - A)^2`` (the accelerations'
    excess over ``A = LIMIT * a_max * dt^2``, squared) over ``|p_k - q_k| <= r_k``, from
    ``q``, by projected gradient descent with Nesterov's momentum (:data:`ITERATIONS` steps
@@ -47,8 +50,8 @@ from camtrack.quality import accelerations
 from camtrack.scene import Scene
 from camtrack.tracking.smoothing import IntervalProver, SmoothMotion, clamped_to_ranges
 
-__all__ = ["ITERATIONS", "LIMIT", "MAX_MOVE", "PASSES", "REACH_S", "ROUNDS", "SAFETY", "clearance_radii",
-           "near_hard_turns", "range_radii", "relax_motion", "relax_once", "smoothest_within"]
+__all__ = ["ITERATIONS", "LIMIT", "MAX_MOVE", "MIN_MOVE", "PASSES", "REACH_S", "ROUNDS", "SAFETY", "clearance_radii",
+           "excess", "near_hard_turns", "range_radii", "relax_motion", "relax_once", "smoothest_within"]
 
 #: Projected-gradient steps of the minimisation.
 ITERATIONS = 300
@@ -56,6 +59,11 @@ ITERATIONS = 300
 SAFETY = 0.9
 #: Farthest a sample moves, in grid steps ``dp`` (the search's grid jitters by one).
 MAX_MOVE = 2.0
+#: Least radius a sample near a hard turn gets, in grid steps ``dp``, whatever its clearance
+#: (0 where the proved motion touches an obstacle; the exact proof decides what passes).
+#: Without it, the bookstore under the distance weight kept a 95th-percentile acceleration
+#: of 0.45 v_max (its camera runs along shelf corners, clearance 0); with it 0.24.
+MIN_MOVE = 0.1
 #: Samples within this time (s) of a hard turn (acceleration above ``a_max``) may move.
 REACH_S = 1.0
 #: Accelerations up to this fraction of ``a_max`` are left as they are.
@@ -159,32 +167,53 @@ def smoothest_within(q: np.ndarray, r: np.ndarray, limit: float = 0.0, iteration
     """
     q = np.ascontiguousarray(q, dtype=float)
     r = np.ascontiguousarray(r, dtype=float)
+    out = q.copy()
     if len(q) < 3:
-        return q.copy()
-    return hinge_descent(q, r, float(limit), int(iterations))
+        return out
+    # Two consecutive fixed samples (r = 0) split the energy: every term holds samples of one
+    # side only. Each run of movable samples is solved apart with the two fixed samples on
+    # each side (the same arithmetic as one solve over all samples, on a fraction of them).
+    for a, b in _movable_runs(r):
+        lo, hi = max(0, a - 2), min(len(q), b + 2)
+        out[lo:hi] = hinge_descent(q[lo:hi].copy(), r[lo:hi].copy(), float(limit), int(iterations))
+    return out
+
+
+def _movable_runs(r: np.ndarray) -> list[tuple[int, int]]:
+    """The runs ``[a, b)`` of samples with ``r > 0`` (N,) that are not split by two
+    consecutive samples with ``r == 0``."""
+    idx = np.nonzero(r > 0)[0]
+    if len(idx) == 0:
+        return []
+    cut = np.nonzero(np.diff(idx) > 2)[0]  # a gap of two or more fixed samples
+    starts = np.concatenate([idx[:1], idx[cut + 1]])
+    ends = np.concatenate([idx[cut], idx[-1:]]) + 1
+    return list(zip(starts.tolist(), ends.tolist()))
 
 
 def relax_motion(scene: Scene, t: np.ndarray, target: np.ndarray, sm: SmoothMotion, p: Params) -> SmoothMotion:
     """:func:`relax_once` repeated (each pass from the last one's motion, whose clearances are
-    new) until the 95th-percentile acceleration is within ``a_max``, a pass changes
-    nothing or does not lower it (then that pass is dropped), or :data:`PASSES` passes ran."""
-    p95 = _p95(sm.xy, p)
+    new) while some sample accelerates more than ``a_max``, at most :data:`PASSES` times; a
+    pass that does not lower the :func:`excess` is dropped and ends the stage."""
+    cost = excess(sm.xy, p)
     for _ in range(PASSES):
-        if p95 <= p.acceleration_bound:
+        if cost <= 0.0:
             break
         out = relax_once(scene, t, target, sm, p)
         if out is sm:
             break
-        p95_out = _p95(out.xy, p)
-        if p95_out > p95:  # the pass did not lower it: keep what there was
+        cost_out = excess(out.xy, p)
+        if not cost_out < cost:
             break
-        sm, p95 = out, p95_out
+        sm, cost = out, cost_out
     return sm
 
 
-def _p95(xy: np.ndarray, p: Params) -> float:
+def excess(xy: np.ndarray, p: Params) -> float:
+    """The accelerations' excess over ``a_max``, squared and summed (units^2/s^4): 0 when
+    every sample of ``xy`` (N, 2) keeps within the bound."""
     acc = accelerations(xy, p.time_step)
-    return float(np.percentile(acc, 95)) if len(acc) else 0.0
+    return float(np.sum(np.maximum(acc - p.acceleration_bound, 0.0) ** 2))
 
 
 def relax_once(scene: Scene, t: np.ndarray, target: np.ndarray, sm: SmoothMotion, p: Params) -> SmoothMotion:
@@ -212,7 +241,9 @@ def relax_once(scene: Scene, t: np.ndarray, target: np.ndarray, sm: SmoothMotion
     near = near_hard_turns(q, p)
     if not near.any():
         return sm
-    r = np.minimum(clearance_radii(scene, target, q, p, near), range_radii(sm.phi, sm.l, p))
+    room = range_radii(sm.phi, sm.l, p)
+    r = np.minimum(np.maximum(clearance_radii(scene, target, q, p, near), np.where(near, MIN_MOVE * p.step, 0.0)), room)
+    r[0] = 0.0
     if not np.any(r > 0):
         return sm
     limit = LIMIT * p.acceleration_bound * p.time_step ** 2
