@@ -154,8 +154,10 @@ STATS_FIELDS: dict[str, tuple[str | None, str]] = {
                                     "Optional."),
     "proof_rounds": (None, "Searches run until the path was proved valid between samples (1: the first path "
                            "was; 0: no search ran). Optional (older plans lack it)."),
-    "forbidden_moves": (None, "Moves the proof between samples found invalid and forbade the search. Optional "
-                              "(older plans lack it)."),
+    "forbidden_moves": (None, "Moves the last search was forbidden: those the proof between samples found "
+                              "invalid in this plan's rounds and, for the optimal planner, in earlier plans of "
+                              "the same tour and legality (the plan is the same either way). Optional (older "
+                              "plans lack it)."),
 }
 #: The params added after the first plan documents: optional in a plan (the default when absent).
 OPTIONAL_PARAMS = ("smooth_motion", "a_max", "framing", "frame_offset_deg", "dead_zone_deg", "omega_max_deg",

@@ -145,7 +145,7 @@ def track(
     memo: dict = {}
     with planning():  # the search may use an idle core (camtrack.tracking.workers)
         res, proof = proved_search(problem, lambda fb: _search(problem, planner, start, stop, progress, fb, memo),
-                                   start=start, deadline=stop)
+                                   start=start, deadline=stop, seed=planner == "optimal")
     t1 = time.perf_counter()
     phi, l = res.phi, res.l
     replaced = 0

@@ -113,7 +113,9 @@ def outcome(run) -> dict:
     """The fingerprint of the plan ``run()`` makes, or ``{"error": message}`` when planning
     refuses the tour (a bundled scene whose tour cannot be planned)."""
     from camtrack.errors import FieldError
+    from camtrack.tracking.proof import forget_shared_verdicts
 
+    forget_shared_verdicts()  # the search's counts as from scratch (the optimal planner's rounds reuse earlier ones')
     try:
         return fingerprint(run())
     except FieldError as e:

@@ -66,8 +66,14 @@ def test_raw_search_cuts_the_pin_between_samples_and_the_proved_plan_does_not():
         assert res.status == "ok" and len(camera) == traj.n
         assert _between(scene, traj, camera, params, skip=()) == [], planner
         assert stats.proof_rounds >= 1
+    from camtrack.tracking.proof import forget_shared_verdicts
+
+    forget_shared_verdicts()
     res, camera, stats = track(scene, traj, weights=w, params=params, planner="optimal")
     assert stats.proof_rounds >= 2 and stats.forbidden_moves >= 1  # the optimum had to be searched again
+    again, camera_again, stats = track(scene, traj, weights=w, params=params, planner="optimal")
+    assert stats.proof_rounds == 1 and stats.forbidden_moves >= 1  # the pin's moves forbidden from the start
+    np.testing.assert_array_equal(camera_again, camera)
 
 
 def test_raw_bfp_loses_the_guide_between_samples_and_the_proved_plan_does_not():
@@ -190,3 +196,38 @@ def test_proofs_of_one_problem_share_their_verdicts():
     assert s3.proved < s1.proved
     _, s4 = run(replace(params, v_max=params.v_max * 1.5), w)
     assert s4.proved > 0 and len(P.VERDICTS) == 2
+
+
+@pytest.mark.parametrize("sid", ["paper-fig3", "paper-fig4"])
+def test_the_optimal_planner_starts_from_the_invalid_moves_earlier_plans_found(sid):
+    """The page's slider: plans of one tour with new weights each. With the verdicts of the
+    earlier plans, the optimal planner forbids their invalid moves from its first search
+    and needs fewer rounds, to exactly the plans it makes from scratch (its proved path is
+    the optimum over the valid moves whatever invalid ones it is forbidden); BFP, greedy,
+    is not seeded: its plans and search counts are the ones from scratch."""
+    import camtrack.tracking.proof as P
+
+    scene = SCENES[sid]
+    slider = [Weights(time=1000, direction=100 * (1 - x), distance=100 * x, movement=10) for x in (0, .25, .5, .75, 1)]
+    slider += [Weights(**PAPER_CASES["c-direction"])]
+
+    def plans(planner, share):
+        P.VERDICTS.clear()
+        out = []
+        for w in slider:
+            if not share:
+                P.VERDICTS.clear()
+            out.append(plan_tour(scene, weights=w, planner=planner))
+        return out
+
+    fresh, shared = plans("optimal", False), plans("optimal", True)
+    for a, b in zip(fresh, shared):
+        assert a.ok and b.ok
+        np.testing.assert_array_equal(a.camera, b.camera)
+        assert a.stats.cost == b.stats.cost
+        assert b.stats.proof_rounds <= a.stats.proof_rounds
+    assert sum(b.stats.proof_rounds for b in shared) < sum(a.stats.proof_rounds for a in fresh)
+    assert max(b.stats.forbidden_moves for b in shared[1:]) > 0  # the seeded moves are counted
+    for a, b in zip(plans("bfp", False)[:3], plans("bfp", True)[:3]):
+        np.testing.assert_array_equal(a.camera, b.camera)
+        assert (a.stats.expanded, a.stats.proof_rounds) == (b.stats.expanded, b.stats.proof_rounds)

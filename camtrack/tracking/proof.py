@@ -290,7 +290,7 @@ def forget_shared_verdicts() -> None:
 
 def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None], SearchResult], *,
                   start: tuple[float, float] | None = None, deadline: Termination | None = None,
-                  max_rounds: int = MAX_ROUNDS) -> tuple[SearchResult, ProofStats]:
+                  max_rounds: int = MAX_ROUNDS, seed: bool = False) -> tuple[SearchResult, ProofStats]:
     """Run ``search`` until the path it returns is proved between samples.
 
     Parameters
@@ -304,6 +304,14 @@ def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None],
         Checked between rounds: then the proved prefix, ``timeout`` or ``cancelled``.
     max_rounds : int
         Searches at most; past them the proved prefix, ``infeasible``, says so.
+    seed : bool
+        Forbid from the first search the moves earlier plans of the same legality, speed
+        bound and start proved invalid (:func:`shared_verdicts`), so the rounds that would
+        find them again are saved. Only for an exact search (the optimal planner): its proved
+        path is the optimum over every valid move whatever invalid moves it is forbidden, so
+        the plan does not depend on which plans came before (every move in ``banned`` is
+        invalid, and the final path is proved). A greedy search (BFP, the beam's band) could
+        take another path with more moves forbidden: it is not seeded.
 
     Returns
     -------
@@ -315,10 +323,11 @@ def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None],
     """
     stop = Termination.of(deadline)
     prover = StepProver(problem, start, stop, shared_verdicts(problem, start))
-    banned: dict[int, int] = {}
-    stats = ProofStats()
+    # the moves earlier plans proved invalid (list(): another plan may add some meanwhile)
+    banned: dict[int, int] = {q: v for q, v in list(prover.known.items()) if v > 0} if seed else {}
+    stats = ProofStats(forbidden=len(banned))
     expanded = generated = 0
-    fb = None
+    fb = _forbidden(banned) if banned else None
     while True:
         res = search(fb)
         stats.rounds += 1
@@ -346,8 +355,13 @@ def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None],
             return _cut(res, int(bad[0])), stats
         if why is not None:
             return _gave_up(problem, res, int(bad[0]), int(codes[bad[0]]), why, stats.rounds), stats
-        order = sorted(banned)
-        fb = Forbidden(np.asarray(order, dtype=np.int64), np.asarray([banned[k] for k in order], dtype=np.int64))
+        fb = _forbidden(banned)
+
+
+def _forbidden(banned: dict[int, int]) -> Forbidden:
+    """The search's forbidden moves: the keys of ``banned``, sorted, and their codes."""
+    order = sorted(banned)
+    return Forbidden(np.asarray(order, dtype=np.int64), np.asarray([banned[k] for k in order], dtype=np.int64))
 
 
 def _cut(res: SearchResult, k: int) -> SearchResult:
