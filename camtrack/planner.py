@@ -39,7 +39,7 @@ from camtrack.tracking import (
 from camtrack.tracking.framing import frame
 from camtrack.tracking.proof import forget_shared_verdicts, proved_search
 from camtrack.tracking.relax import relax_motion, smoothest_within
-from camtrack.tracking.smoothing import smooth_motion
+from camtrack.tracking.smoothing import forget_interval_verdicts, smooth_motion
 from camtrack.tracking.table import forget_shared_tables
 from camtrack.tracking.workers import planning
 
@@ -270,11 +270,13 @@ def plan_tour(
 
 
 def forget_shared_work() -> None:
-    """Drop the slice tables and move verdicts plans of one tour share
-    (:func:`camtrack.tracking.table.shared_tables`, :func:`camtrack.tracking.proof.shared_verdicts`),
-    so that the next plan does all its work: what the benchmarks time."""
+    """Drop the slice tables, move verdicts and interval verdicts plans of one tour share
+    (:func:`camtrack.tracking.table.shared_tables`, :func:`camtrack.tracking.proof.shared_verdicts`,
+    :data:`camtrack.tracking.smoothing.INTERVALS`), so that the next plan does all its work:
+    what the benchmarks time."""
     forget_shared_tables()
     forget_shared_verdicts()
+    forget_interval_verdicts()
 
 
 def warm_up() -> float:

@@ -43,11 +43,13 @@ from camtrack.geometry import camera_positions, wrap_angle
 from camtrack.params import Params
 from camtrack.quality import accelerations
 from camtrack.scene import Scene
+from camtrack.tracking.memo import SharedLRU
 from camtrack.validate.cone import cone_interval_violations
 from camtrack.validate.motion import Motion, capsule_violations, range_interval_violations, speed_interval_violations
 
-__all__ = ["LEVELS", "PASSES", "RANGE_MARGIN", "SIGMAS_S", "IntervalProver", "SmoothMotion", "camera_interval_failures",
-           "clamped_to_ranges", "gaussian", "relative", "smooth_motion"]
+__all__ = ["INTERVALS", "LEVELS", "MAX_INTERVALS", "PASSES", "RANGE_MARGIN", "SIGMAS_S", "IntervalProver", "SmoothMotion",
+           "camera_interval_failures", "clamped_to_ranges", "forget_interval_verdicts", "gaussian", "relative",
+           "smooth_motion"]
 
 #: Widths (s) of the Gaussian tried, smallest first.
 SIGMAS_S = (1.0, 1.5, 2.0, 3.0, 4.0)
@@ -168,6 +170,31 @@ def _candidate(paths: np.ndarray, w: np.ndarray, target: np.ndarray, phi_raw: np
     return xy, phi, l
 
 
+#: Interval verdicts of :func:`camera_interval_failures` kept for later plans, for at most 8
+#: scenes and limits: the page's live tuning replans one tour with new weights, and most
+#: of the motion's intervals come out the same to the bit (77 % of the checks of 60 slider
+#: plans of paper-fig4 were repeats). A verdict is a fact of the interval's end data.
+INTERVALS: SharedLRU[dict[bytes, bool]] = SharedLRU(8)
+#: Most verdicts kept per scene and limits (then they are dropped and gathered again).
+MAX_INTERVALS = 200_000
+
+
+def forget_interval_verdicts() -> None:
+    """Drop every kept interval verdict (benchmarks measure a plan's whole work with it)."""
+    INTERVALS.clear()
+
+
+def _interval_store(scene: Scene, p: Params) -> dict[bytes, bool]:
+    """The kept verdicts of the checks :func:`camera_interval_failures` makes, by scene and
+    the limits they read."""
+    key = (scene.sha256, p.l_min, p.l_max, p.phi0, p.phi_half_range, p.fov_half_angle, p.v_max, p.camera_radius,
+           p.must_see_width)
+    store = INTERVALS.get(key, dict)
+    if len(store) > MAX_INTERVALS:
+        store.clear()
+    return store
+
+
 def camera_interval_failures(scene: Scene, t: np.ndarray, target: np.ndarray, camera: np.ndarray, p: Params,
                              intervals: np.ndarray | None = None) -> np.ndarray:
     """Intervals (sorted indices) where the camera's motion fails an exact check at some
@@ -175,13 +202,32 @@ def camera_interval_failures(scene: Scene, t: np.ndarray, target: np.ndarray, ca
     swept disc (the guide's path is not the camera's to change).
 
     Only ``intervals`` (indices, default all) are checked; the cheap checks (ranges, speed,
-    the swept disc) run first and the visibility cone only on the intervals they pass."""
+    the swept disc) run first and the visibility cone only on the intervals they pass. An
+    interval whose end data (times, guide poses, camera rows) were checked before, in this
+    plan or an earlier one of the scene with the same limits, gets that verdict again
+    (:data:`INTERVALS`)."""
     if len(t) < 2:
         return np.zeros(0, dtype=np.int64)
-    full = Motion.from_arrays(t, target, camera)
-    k = np.arange(full.m) if intervals is None else np.asarray(intervals, dtype=np.int64)
+    k = np.arange(len(t) - 1) if intervals is None else np.asarray(intervals, dtype=np.int64)
     if len(k) == 0:
         return k
+    store = _interval_store(scene, p)
+    rows = np.ascontiguousarray(np.column_stack([t[k], t[k + 1], target[k], target[k + 1], camera[k], camera[k + 1]]),
+                                dtype=float)
+    keys = [r.tobytes() for r in rows]
+    known = [store.get(q) for q in keys]
+    ask = np.array([i for i, v in enumerate(known) if v is None], dtype=np.int64)
+    failed = np.array([bool(v) for v in known])
+    if len(ask):
+        bad = _failures(scene, Motion.from_arrays(t, target, camera), k[ask], p)
+        failed[ask] = bad
+        store.update(zip([keys[i] for i in ask.tolist()], bad.tolist()))
+    return k[failed]
+
+
+def _failures(scene: Scene, full: Motion, k: np.ndarray, p: Params) -> np.ndarray:
+    """Which of the intervals ``k`` of ``full`` fail a check of :func:`camera_interval_failures`
+    (bool, one per interval)."""
     mo = _subset(full, k)
     out: list = []
     range_interval_violations(mo, p, out)
@@ -194,7 +240,7 @@ def camera_interval_failures(scene: Scene, t: np.ndarray, target: np.ndarray, ca
         cone: list = []
         cone_interval_violations(scene, _subset(mo, rest), p.must_see_width, cone, quick=True)
         failed[rest[[v.interval for v in cone if v.interval is not None]]] = True
-    return k[failed]
+    return failed
 
 
 def _subset(mo: Motion, k: np.ndarray) -> Motion:
