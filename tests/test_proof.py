@@ -231,3 +231,35 @@ def test_the_optimal_planner_starts_from_the_invalid_moves_earlier_plans_found(s
     for a, b in zip(plans("bfp", False)[:3], plans("bfp", True)[:3]):
         np.testing.assert_array_equal(a.camera, b.camera)
         assert (a.stats.expanded, a.stats.proof_rounds) == (b.stats.expanded, b.stats.proof_rounds)
+
+
+def test_step_verdicts_are_kept_and_are_the_fresh_ones(monkeypatch):
+    """Steps between any configurations (the post-processing's shortcuts) are proved once per
+    problem: asked again, to the bit, they get the verdict they got, without a check; a
+    changed end is a new step. The kept verdicts are those of checking afresh, failures
+    included."""
+    import camtrack.tracking.proof as P
+
+    scene, traj, params, w = _pin_problem()
+    problem = TrackingProblem.build(scene, traj, params, w, legality="table")
+    raw = optimal_search(problem)
+    checked = []
+    fresh = P.move_codes
+
+    def spy(*a):
+        checked.append(len(a[1]))
+        return fresh(*a)
+
+    monkeypatch.setattr(P, "move_codes", spy)
+    P.forget_shared_verdicts()
+    first = step_codes(problem, raw.phi, raw.l)
+    assert first.any()  # the raw optimum's step through the pin fails
+    again = step_codes(problem, raw.phi, raw.l)
+    np.testing.assert_array_equal(again, first)
+    assert checked == [len(raw.phi) - 1]  # the second answer came from the store
+    phi = raw.phi.copy()
+    phi[5] += 1e-3
+    moved = step_codes(problem, phi, raw.l)
+    assert checked[1:] == [2]  # the two steps touching sample 5
+    P.forget_shared_verdicts()
+    np.testing.assert_array_equal(step_codes(problem, phi, raw.l), moved)

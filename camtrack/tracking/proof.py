@@ -52,8 +52,8 @@ from camtrack.validate.cone import cone_interval_violations
 from camtrack.validate.motion import (Motion, capsule_violations, range_interval_violations,
                                       speed_interval_violations)
 
-__all__ = ["AROUND_FROM_ROUND", "MAX_ROUNDS", "VERDICTS", "ProofStats", "StepProver", "move_codes",
-           "forget_shared_verdicts", "proved_search", "revert_unproved", "shared_verdicts", "step_codes"]
+__all__ = ["AROUND_FROM_ROUND", "MAX_ROUNDS", "MAX_STEPS", "STEPS", "VERDICTS", "ProofStats", "StepProver",
+           "forget_shared_verdicts", "move_codes", "proved_search", "revert_unproved", "shared_verdicts", "step_codes"]
 
 #: Most searches of one plan (the first and its re-runs) before the proof gives up.
 MAX_ROUNDS = 256
@@ -118,7 +118,22 @@ def step_codes(problem: TrackingProblem, phi: np.ndarray, l: np.ndarray, steps: 
         Per step: see :func:`move_codes`.
     """
     ks = np.arange(max(len(phi) - 1, 0)) if steps is None else np.asarray(steps, dtype=np.int64)
-    return move_codes(problem, ks, phi[ks], l[ks], phi[ks + 1], l[ks + 1])
+    if len(ks) == 0:
+        return np.zeros(0, dtype=np.int64)
+    # verdicts kept for later plans of the problem (the post-processing's shortcuts of one
+    # tour come out the same to the bit from plan to plan: :data:`STEPS`)
+    store = STEPS.get(_problem_key(problem, None), dict)
+    rows = np.ascontiguousarray(np.column_stack([ks, phi[ks], l[ks], phi[ks + 1], l[ks + 1]]), dtype=float)
+    keys = [r.tobytes() for r in rows]
+    codes = np.array([store.get(q, -1) for q in keys], dtype=np.int64)
+    ask = np.nonzero(codes < 0)[0]
+    if len(ask):
+        a = ks[ask]
+        codes[ask] = move_codes(problem, a, phi[a], l[a], phi[a + 1], l[a + 1])
+        if len(store) > MAX_STEPS:
+            store.clear()
+        store.update(zip([keys[i] for i in ask.tolist()], codes[ask].tolist()))
+    return codes
 
 
 def move_codes(problem: TrackingProblem, k: np.ndarray, phi0: np.ndarray, l0: np.ndarray, phi1: np.ndarray,
@@ -272,20 +287,34 @@ class StepProver:
 VERDICTS: SharedLRU[dict[int, int]] = SharedLRU(16)
 
 
-def shared_verdicts(problem: TrackingProblem, start: tuple[float, float] | None) -> dict[int, int]:
-    """The move verdicts every plan of this problem's legality (:func:`legality_key`), speed
-    bound and start shares (:data:`VERDICTS`). A move's verdict is a fact of the geometry:
-    plans that write the same key write the same value."""
+#: Verdicts of steps between any configurations (:func:`step_codes`: the post-processing's
+#: shortcuts), by the step's slice and end values, for at most 16 problems.
+STEPS: SharedLRU[dict[bytes, int]] = SharedLRU(16)
+#: Most step verdicts kept per problem (then they are dropped and gathered again).
+MAX_STEPS = 200_000
+
+
+def _problem_key(problem: TrackingProblem, start: tuple[float, float] | None) -> bytes:
+    """What a move's verdict depends on besides the move: the legality (:func:`legality_key`),
+    the speed bound, the time step and the search's start."""
     p = problem.params
     h = hashlib.blake2b(legality_key(problem.scene, problem.space), digest_size=20)
     h.update(np.array([p.v_max, problem.space.dt, np.nan if start is None else start[0],
                        np.nan if start is None else start[1]]).tobytes())
-    return VERDICTS.get(h.digest(), dict)
+    return h.digest()
+
+
+def shared_verdicts(problem: TrackingProblem, start: tuple[float, float] | None) -> dict[int, int]:
+    """The move verdicts every plan of this problem's legality (:func:`legality_key`), speed
+    bound and start shares (:data:`VERDICTS`). A move's verdict is a fact of the geometry:
+    plans that write the same key write the same value."""
+    return VERDICTS.get(_problem_key(problem, start), dict)
 
 
 def forget_shared_verdicts() -> None:
-    """Drop every shared move verdict (benchmarks measure a plan's whole work with it)."""
+    """Drop every shared move and step verdict (benchmarks measure a plan's whole work with it)."""
     VERDICTS.clear()
+    STEPS.clear()
 
 
 def proved_search(problem: TrackingProblem, search: Callable[[Forbidden | None], SearchResult], *,
