@@ -21,7 +21,7 @@ Two framings (``Params.framing``):
      the guide's bearing (``fov_half_angle``, a little inside); where that overrides the
      limits the step is counted (``limited_steps``). Between samples the heading turns
      linearly along the shorter arc while the bearing does not, so every interval is
-     checked exactly (:func:`camtrack.validate.motion.range_interval_violations`) and a
+     checked exactly (:func:`camtrack.validate.motion.view_angle_interval_violations`) and a
      failing one narrows the cone used at its ends, up to :data:`CONE_ROUNDS` times; what
      still fails then gets the heading straight on the guide at both ends.
 """
@@ -37,7 +37,7 @@ from camtrack.geometry import wrap_angle
 from camtrack.params import Params
 from camtrack.tracking.postprocess import view_angles
 from camtrack.tracking.smoothing import gaussian
-from camtrack.validate.motion import Motion, range_interval_violations
+from camtrack.validate.motion import Motion, view_angle_interval_violations
 
 __all__ = ["CONE_ROUNDS", "DAMPING_S", "Framing", "centred_headings", "frame"]
 
@@ -113,8 +113,8 @@ def _interval_failures(t: np.ndarray, target: np.ndarray, cam_xy: np.ndarray, he
     phi = wrap_angle(np.arctan2(d[:, 1], d[:, 0]) - target[:, 2] - np.pi)
     camera = np.column_stack([cam_xy, heading, phi, np.hypot(d[:, 0], d[:, 1]), np.zeros(len(t))])
     out: list = []
-    range_interval_violations(Motion.from_arrays(t, target, camera), p, out)
-    return np.unique(np.asarray([v.interval for v in out if v.check == "view_angle"], dtype=np.int64))
+    view_angle_interval_violations(Motion.from_arrays(t, target, camera), p, out)
+    return np.unique(np.asarray([v.interval for v in out], dtype=np.int64))
 
 
 def centred_headings(t: np.ndarray, target: np.ndarray, cam_xy: np.ndarray, params: Params, *,

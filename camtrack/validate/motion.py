@@ -46,7 +46,7 @@ from camtrack.validate.report import Violation
 from camtrack.validate.samples import TOL
 
 __all__ = ["Motion", "bearing_chord_error", "capsule_violations", "range_interval_violations",
-           "speed_interval_violations"]
+           "speed_interval_violations", "view_angle_interval_violations"]
 
 
 @dataclass(frozen=True)
@@ -206,6 +206,19 @@ def range_interval_violations(mo: Motion, p: Params, out: list[Violation]) -> No
     _report(out, mo, "direction", bad, taus[bad, j[bad]],
             [f"tracking direction reaches {math.degrees(phi[i, j[i]]):.4f} deg, more than {p.phi_range_deg / 2} deg "
              f"from phi0 (by {math.degrees(worst[i] - p.phi_half_range):.3g} deg)" for i in bad])
+    view_angle_interval_violations(mo, p, out, ok)
+
+
+def view_angle_interval_violations(mo: Motion, p: Params, out: list[Violation], ok: np.ndarray | None = None) -> None:
+    """The view angle at every instant of every interval (exact extremes), within ``1e-9``
+    of the cone, where the camera keeps away from the guide (``ok``, default: farther than
+    ``TOL`` at every instant; elsewhere the view direction is not continuous, and
+    :func:`range_interval_violations` reports the distance)."""
+    if mo.m == 0:
+        return
+    k = np.arange(mo.m)
+    if ok is None:
+        ok = mo.distance_min(k, np.zeros(mo.m), np.ones(mo.m))[0] > TOL
     taus, va = _extremes(mo, mo.va0, mo.dheading, -1.0)
     j = np.nanargmax(np.abs(va), axis=1)
     worst = np.abs(va[k, j])
