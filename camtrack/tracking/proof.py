@@ -288,10 +288,10 @@ VERDICTS: SharedLRU[dict[int, int]] = SharedLRU(16)
 
 
 #: Verdicts of steps between any configurations (:func:`step_codes`: the post-processing's
-#: shortcuts), by the step's slice and end values, for at most 16 problems.
-STEPS: SharedLRU[dict[bytes, int]] = SharedLRU(16)
-#: Most step verdicts kept per problem (then they are dropped and gathered again).
-MAX_STEPS = 200_000
+#: shortcuts), by the step's slice and end values, for at most 4 problems.
+STEPS: SharedLRU[dict[bytes, int]] = SharedLRU(4)
+#: Most step verdicts kept per problem, about 6 MB (then they are dropped and gathered again).
+MAX_STEPS = 50_000
 
 
 def _problem_key(problem: TrackingProblem, start: tuple[float, float] | None) -> bytes:

@@ -170,13 +170,14 @@ def _candidate(paths: np.ndarray, w: np.ndarray, target: np.ndarray, phi_raw: np
     return xy, phi, l
 
 
-#: Interval verdicts of :func:`camera_interval_failures` kept for later plans, for at most 8
+#: Interval verdicts of :func:`camera_interval_failures` kept for later plans, for at most 4
 #: scenes and limits: the page's live tuning replans one tour with new weights, and most
 #: of the motion's intervals come out the same to the bit (77 % of the checks of 60 slider
 #: plans of paper-fig4 were repeats). A verdict is a fact of the interval's end data.
-INTERVALS: SharedLRU[dict[bytes, bool]] = SharedLRU(8)
-#: Most verdicts kept per scene and limits (then they are dropped and gathered again).
-MAX_INTERVALS = 200_000
+INTERVALS: SharedLRU[dict[bytes, bool]] = SharedLRU(4)
+#: Most verdicts kept per scene and limits, about 13 MB (then they are dropped and gathered
+#: again): some 50 slider plans of paper-fig4.
+MAX_INTERVALS = 50_000
 
 
 def forget_interval_verdicts() -> None:
