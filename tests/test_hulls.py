@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import shapely
 
-from camtrack.kernels.hulls import CLEAR_MARGIN, point_hulls_clear
+from camtrack.kernels.hulls import CLEAR_MARGIN, point_hulls_clear, point_hulls_distance
 from camtrack.scene import Scene
 
 
@@ -82,3 +82,19 @@ def test_a_hull_inside_an_obstacle_or_around_one_is_not_clear():
     for pts, want in ((inside, False), (around, False), (away, True)):
         assert bool(point_hulls_clear(pts, np.zeros(1), grid)[0]) is want
     assert not point_hulls_clear(away, np.array([5.0]), grid)[0]  # 3 from the box: within 5
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_point_hulls_distance_is_shapelys_below_the_cap(seed):
+    """The relaxation's clearances (camtrack.validate.pieces.clear_distance): the distance
+    shapely measures from each hull to the region, to rounding, where it is below the cap;
+    the cap where it is not; 0 for hulls that reach into an obstacle."""
+    scene = _scene(seed)
+    region = shapely.union_all([o.geometry for o in scene.view_obstacles])
+    rng = np.random.default_rng(200 + seed)
+    pts = _point_sets(rng, 3000)
+    cap = 3.0
+    got = point_hulls_distance(pts, cap, scene.edge_grid("view"))
+    dist = shapely.distance(shapely.convex_hull(shapely.multipoints(pts)), region)
+    np.testing.assert_allclose(got, np.minimum(dist, cap), rtol=0, atol=1e-9)
+    assert (dist == 0).sum() > 50 and ((dist > 0) & (dist < cap)).sum() > 300 and (dist > cap).sum() > 300

@@ -19,7 +19,7 @@ import numpy as np
 
 from camtrack.kernels.edges import orient, point_inside, point_segment, segment_segment
 
-__all__ = ["CLEAR_MARGIN", "point_hulls_clear"]
+__all__ = ["CLEAR_MARGIN", "point_hulls_clear", "point_hulls_distance"]
 
 #: Distance (scene units) a hull must keep beyond ``r`` to be called clear.
 CLEAR_MARGIN = 1e-7
@@ -133,4 +133,62 @@ def point_hulls_clear(pts, reach, g):
             continue
         k = _convex_ring(pts[h], ring)
         out[h] = _hull_clear(ring, 0, k, reach[h] + CLEAR_MARGIN, g)
+    return out
+
+
+@nb.njit(cache=True, inline="always")
+def _hull_distance(xy, a, b, cap, g):
+    """The distance from the hull ``xy[a:b]`` to the region of ``g``, at most ``cap``; 0 when a
+    vertex is inside the region (or too near its boundary to say)."""
+    if point_inside(xy[a, 0], xy[a, 1], g) != 0:
+        return 0.0
+    x0, y0, x1, y1 = xy[a, 0], xy[a, 1], xy[a, 0], xy[a, 1]
+    for i in range(a, b):
+        x0, y0 = min(x0, xy[i, 0]), min(y0, xy[i, 1])
+        x1, y1 = max(x1, xy[i, 0]), max(y1, xy[i, 1])
+    x0, y0, x1, y1 = x0 - cap, y0 - cap, x1 + cap, y1 + cap
+    ixa = max(0, int((x0 - g.x0) // g.cell))
+    ixb = min(g.nx - 1, int((x1 - g.x0) // g.cell))
+    iya = max(0, int((y0 - g.y0) // g.cell))
+    iyb = min(g.ny - 1, int((y1 - g.y0) // g.cell))
+    d = cap
+    for iy in range(iya, iyb + 1):
+        for ix in range(ixa, ixb + 1):
+            c = iy * g.nx + ix
+            for k in range(g.start[c], g.start[c + 1]):
+                e = g.items[k]
+                if g.bbox[e, 0] > x1 or g.bbox[e, 2] < x0 or g.bbox[e, 1] > y1 or g.bbox[e, 3] < y0:
+                    continue
+                d = min(d, _edge_distance(g.edges[e, 0], g.edges[e, 1], g.edges[e, 2], g.edges[e, 3], xy, a, b))
+                if d == 0.0:
+                    return 0.0
+    return d
+
+
+@nb.njit(cache=True, nogil=True)
+def point_hulls_distance(pts, cap, g):
+    """The distances from the convex hulls of the point sets ``pts`` to the region of ``g``,
+    each at most ``cap`` (the edges farther need not be looked at): what ``shapely.distance``
+    gives for the hull and the region, up to rounding, where it is below ``cap``.
+
+    Parameters
+    ----------
+    pts : ndarray, shape (H, P, 2)
+    cap : float
+    g : EdgeGrid
+
+    Returns
+    -------
+    ndarray, shape (H,)
+        0 for a hull with a vertex inside the region or too near its boundary to say, and
+        for a point set with a non-finite coordinate.
+    """
+    n, m = pts.shape[0], pts.shape[1]
+    out = np.zeros(n)
+    ring = np.empty((2 * m + 1, 2))
+    for h in range(n):
+        if not np.all(np.isfinite(pts[h])):
+            continue
+        k = _convex_ring(pts[h], ring)
+        out[h] = _hull_distance(ring, 0, k, cap, g)
     return out

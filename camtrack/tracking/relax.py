@@ -41,7 +41,6 @@ whose clearances are new; at most :data:`PASSES`, until no sample accelerates mo
 from __future__ import annotations
 
 import numpy as np
-import shapely
 
 from camtrack.geometry import cone_triangles
 from camtrack.kernels.relax import hinge_descent
@@ -49,6 +48,7 @@ from camtrack.params import Params
 from camtrack.quality import accelerations
 from camtrack.scene import Scene
 from camtrack.tracking.smoothing import IntervalProver, SmoothMotion, clamped_to_ranges
+from camtrack.validate.pieces import clear_distance
 
 __all__ = ["ITERATIONS", "LIMIT", "MAX_MOVE", "MIN_MOVE", "PASSES", "REACH_S", "ROUNDS", "SAFETY", "clearance_radii",
            "excess", "near_hard_turns", "range_radii", "relax_motion", "relax_once", "smoothest_within"]
@@ -75,7 +75,7 @@ PASSES = 5
 
 
 def clearance_radii(scene: Scene, target: np.ndarray, xy: np.ndarray, p: Params,
-                    samples: np.ndarray | None = None) -> np.ndarray:
+                    samples: np.ndarray | None = None, most: float = np.inf) -> np.ndarray:
     """How far each sample of a legal trajectory may move, keeping clear (step 1).
 
     Parameters
@@ -88,6 +88,10 @@ def clearance_radii(scene: Scene, target: np.ndarray, xy: np.ndarray, p: Params,
     p : Params
     samples : ndarray of bool, shape (N,), optional
         The samples to compute (default all); the others get 0.
+    most : float
+        The largest radius of interest: clearances are measured up to what it needs (the
+        compiled distances of :func:`camtrack.validate.pieces.clear_distance`), so a radius
+        may come out at ``most`` where it is larger.
 
     Returns
     -------
@@ -101,15 +105,16 @@ def clearance_radii(scene: Scene, target: np.ndarray, xy: np.ndarray, p: Params,
     ks = np.nonzero(want[:-1] | want[1:])[0]  # the intervals those samples end
     clear = np.zeros(n - 1)
     c = np.full(len(ks), np.inf)
+    grow = 1.0 + (p.must_see_width / 2) / p.l_min if p.l_min > 0 else np.inf
+    # no clearance beyond what ``most`` needs, nor beyond the workspace, is measured
+    reach = float(min(most * grow / SAFETY, 2.0 * np.hypot(scene.width, scene.height) + 1.0))
     if scene.motion_obstacles and len(ks):
-        segs = shapely.linestrings(np.stack([xy[ks], xy[ks + 1]], axis=1))
-        c = np.minimum(c, shapely.distance(segs, scene.motion_geometry) - p.camera_radius)
+        segs = np.stack([xy[ks], xy[ks + 1]], axis=1)
+        c = np.minimum(c, clear_distance(scene, "motion", segs, reach + p.camera_radius) - p.camera_radius)
     if scene.view_obstacles and len(ks):
         tri = cone_triangles(xy, target[:, :2], p.must_see_width)
-        hulls = shapely.convex_hull(shapely.multipoints(np.concatenate([tri[ks], tri[ks + 1]], axis=1)))
-        c = np.minimum(c, shapely.distance(hulls, scene.view_geometry))
+        c = np.minimum(c, clear_distance(scene, "view", np.concatenate([tri[ks], tri[ks + 1]], axis=1), reach))
     clear[ks] = c
-    grow = 1.0 + (p.must_see_width / 2) / p.l_min if p.l_min > 0 else np.inf
     clear = np.clip(clear, 0.0, 1e300)  # finite where nothing blocks, so that r / grow is never inf / inf
     r = np.empty(n)
     r[0] = 0.0
@@ -242,7 +247,8 @@ def relax_once(scene: Scene, t: np.ndarray, target: np.ndarray, sm: SmoothMotion
     if not near.any():
         return sm
     room = range_radii(sm.phi, sm.l, p)
-    r = np.minimum(np.maximum(clearance_radii(scene, target, q, p, near), np.where(near, MIN_MOVE * p.step, 0.0)), room)
+    clear = clearance_radii(scene, target, q, p, near, most=MAX_MOVE * p.step)
+    r = np.minimum(np.maximum(clear, np.where(near, MIN_MOVE * p.step, 0.0)), room)
     r[0] = 0.0
     if not np.any(r > 0):
         return sm

@@ -23,7 +23,7 @@ import shapely
 
 from camtrack.scene import Obstacle, Scene
 
-__all__ = ["Pieces", "pieces", "surely_clear"]
+__all__ = ["Pieces", "clear_distance", "pieces", "surely_clear"]
 
 
 class Pieces:
@@ -94,3 +94,16 @@ def surely_clear(scene: Scene, kind: str, pts: np.ndarray, reach: np.ndarray | f
         return np.zeros(0, dtype=bool)
     return point_hulls_clear(pts, reach, scene.edge_grid(kind))
 
+
+
+def clear_distance(scene: Scene, kind: str, pts: np.ndarray, cap: float) -> np.ndarray:
+    """The distances (H,) from the convex hulls of the point sets ``pts`` (H, P, 2) to the
+    scene's ``kind`` obstacles ("motion" or "view"), at most ``cap``; 0 where a hull reaches
+    into them (compiled: :func:`camtrack.kernels.hulls.point_hulls_distance`). For the
+    planners' heuristics (the relaxation's discs), which their exact proofs check."""
+    from camtrack.kernels.hulls import point_hulls_distance  # numba: only the planners ask
+
+    pts = np.ascontiguousarray(pts, dtype=float)
+    if len(pts) == 0:
+        return np.zeros(0)
+    return point_hulls_distance(pts, float(cap), scene.edge_grid(kind))
