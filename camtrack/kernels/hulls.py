@@ -50,11 +50,10 @@ def _edge_distance(ax, ay, bx, by, xy, a, b):
 
 
 @nb.njit(cache=True, inline="always")
-def _hull_clear(xy, a, b, r, g):
-    """Whether the hull ``xy[a:b]`` is farther than ``r`` from the region of ``g`` (the module
-    docstring; ``r`` includes the margin)."""
-    if b <= a or not np.isfinite(r) or point_inside(xy[a, 0], xy[a, 1], g) != 0:
-        return False  # no hull, no finite distance, or a vertex inside (or too near to say)
+def _nearest_edge(xy, a, b, r, stop, g):
+    """The least distance from the hull ``xy[a:b]`` to the edges of ``g`` whose boxes meet the
+    hull's box grown by ``r`` (inf if none): every edge within ``r`` of the hull is among
+    them. The scan ends at the first distance at most ``stop``."""
     x0, y0, x1, y1 = xy[a, 0], xy[a, 1], xy[a, 0], xy[a, 1]
     for i in range(a, b):
         x0, y0 = min(x0, xy[i, 0]), min(y0, xy[i, 1])
@@ -64,6 +63,7 @@ def _hull_clear(xy, a, b, r, g):
     ixb = min(g.nx - 1, int((x1 - g.x0) // g.cell))
     iya = max(0, int((y0 - g.y0) // g.cell))
     iyb = min(g.ny - 1, int((y1 - g.y0) // g.cell))
+    d = np.inf
     for iy in range(iya, iyb + 1):
         for ix in range(ixa, ixb + 1):
             c = iy * g.nx + ix
@@ -71,9 +71,19 @@ def _hull_clear(xy, a, b, r, g):
                 e = g.items[k]
                 if g.bbox[e, 0] > x1 or g.bbox[e, 2] < x0 or g.bbox[e, 1] > y1 or g.bbox[e, 3] < y0:
                     continue
-                if _edge_distance(g.edges[e, 0], g.edges[e, 1], g.edges[e, 2], g.edges[e, 3], xy, a, b) <= r:
-                    return False
-    return True
+                d = min(d, _edge_distance(g.edges[e, 0], g.edges[e, 1], g.edges[e, 2], g.edges[e, 3], xy, a, b))
+                if d <= stop:
+                    return d
+    return d
+
+
+@nb.njit(cache=True, inline="always")
+def _hull_clear(xy, a, b, r, g):
+    """Whether the hull ``xy[a:b]`` is farther than ``r`` from the region of ``g`` (the module
+    docstring; ``r`` includes the margin)."""
+    if b <= a or not np.isfinite(r) or point_inside(xy[a, 0], xy[a, 1], g) != 0:
+        return False  # no hull, no finite distance, or a vertex inside (or too near to say)
+    return _nearest_edge(xy, a, b, r, r, g) > r
 
 
 @nb.njit(cache=True, inline="always")
@@ -142,27 +152,7 @@ def _hull_distance(xy, a, b, cap, g):
     vertex is inside the region (or too near its boundary to say)."""
     if point_inside(xy[a, 0], xy[a, 1], g) != 0:
         return 0.0
-    x0, y0, x1, y1 = xy[a, 0], xy[a, 1], xy[a, 0], xy[a, 1]
-    for i in range(a, b):
-        x0, y0 = min(x0, xy[i, 0]), min(y0, xy[i, 1])
-        x1, y1 = max(x1, xy[i, 0]), max(y1, xy[i, 1])
-    x0, y0, x1, y1 = x0 - cap, y0 - cap, x1 + cap, y1 + cap
-    ixa = max(0, int((x0 - g.x0) // g.cell))
-    ixb = min(g.nx - 1, int((x1 - g.x0) // g.cell))
-    iya = max(0, int((y0 - g.y0) // g.cell))
-    iyb = min(g.ny - 1, int((y1 - g.y0) // g.cell))
-    d = cap
-    for iy in range(iya, iyb + 1):
-        for ix in range(ixa, ixb + 1):
-            c = iy * g.nx + ix
-            for k in range(g.start[c], g.start[c + 1]):
-                e = g.items[k]
-                if g.bbox[e, 0] > x1 or g.bbox[e, 2] < x0 or g.bbox[e, 1] > y1 or g.bbox[e, 3] < y0:
-                    continue
-                d = min(d, _edge_distance(g.edges[e, 0], g.edges[e, 1], g.edges[e, 2], g.edges[e, 3], xy, a, b))
-                if d == 0.0:
-                    return 0.0
-    return d
+    return min(cap, _nearest_edge(xy, a, b, cap, 0.0, g))
 
 
 @nb.njit(cache=True, nogil=True)

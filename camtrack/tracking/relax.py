@@ -33,8 +33,8 @@ whose clearances are new; at most :data:`PASSES`, until no sample accelerates mo
 3. **Prove.** The result is put back into the distance and direction ranges and every
    moved interval is checked exactly (the smoothing's own checks, at every instant); the
    ends of the intervals that fail get radius 0 and step 2 runs again (at most
-   :data:`ROUNDS` times; then, or if the 95th-percentile acceleration did not drop, the
-   motion stays ``q``). The discs are a heuristic for what passes, the exact checks are the
+   :data:`ROUNDS` times; then the motion stays ``q``, as it does when the pass does not
+   lower the excess, :func:`relax_motion`). The discs are a heuristic for what passes, the exact checks are the
    proof: nothing this stage ships is unproved.
 """
 

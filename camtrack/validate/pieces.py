@@ -95,7 +95,6 @@ def surely_clear(scene: Scene, kind: str, pts: np.ndarray, reach: np.ndarray | f
     return point_hulls_clear(pts, reach, scene.edge_grid(kind))
 
 
-
 def clear_distance(scene: Scene, kind: str, pts: np.ndarray, cap: float) -> np.ndarray:
     """The distances (H,) from the convex hulls of the point sets ``pts`` (H, P, 2) to the
     scene's ``kind`` obstacles ("motion" or "view"), at most ``cap``; 0 where a hull reaches
