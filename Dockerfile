@@ -31,9 +31,11 @@ COPY camtrack ./camtrack
 COPY app ./app
 COPY scenes ./scenes
 COPY static ./static
-# Install, then compile the planning kernels once so the image carries numba's cache
-# (the service would otherwise compile them, for seconds, on its first start).
+# Install, then compile the planning kernels ahead of time if the base has a C compiler
+# (python:3.11-slim has none: they run under numba's JIT), and load them once so the image
+# carries numba's cache (the service would otherwise compile them, for seconds, on its first start).
 RUN pip install . ${EXTRA_PIP} \
+ && (python -m camtrack.kernels.build || true) \
  && python -c "import camtrack; print('kernels ready in %.0f ms' % camtrack.warm_up())" \
  && mkdir -p /data /app/.numba-cache && chown -R camtrack:camtrack /data /app/.numba-cache
 

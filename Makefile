@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
-.PHONY: install install-run run test bench plan scenes clean fuzz audit load docker
+.PHONY: install install-run kernels run test bench plan scenes clean fuzz audit load docker
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -28,14 +28,19 @@ $(RUN_STAMP): pyproject.toml
 
 install-run: $(RUN_STAMP)
 
-run: install-run
+# the planning kernels compiled ahead of time for this machine (numba's pycc, ~30 s), when the
+# sources, numba, Python or the CPU changed; if it fails, they run under numba's JIT
+kernels:
+	-@$(BIN)/python -m camtrack.kernels.build --if-stale
+
+run: install-run kernels
 	@$(BIN)/python -m app & pid=$$!; trap 'kill $$pid 2>/dev/null; wait $$pid' INT TERM; \
 	$(BIN)/python -m app.viewer.ready --pid $$pid; wait $$pid
 
-plan: install
+plan: install kernels
 	$(BIN)/camtrack plan factory --out /tmp/camtrack-factory-plan.json
 
-test: install
+test: install kernels
 	bash scripts/ensure_chromium.sh
 	bash scripts/ensure_nginx.sh >/dev/null
 	CAMTRACK_TEST_POSTGRES_URL="$$(bash scripts/ensure_postgres.sh)" $(BIN)/python -m pytest -q
@@ -54,7 +59,7 @@ audit: install
 load: install
 	$(BIN)/python benchmarks/load_test.py
 
-bench: install
+bench: install kernels
 	bash scripts/ensure_chromium.sh
 	$(BIN)/python benchmarks/bench_planners.py
 	$(BIN)/python benchmarks/bench_quality.py

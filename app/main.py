@@ -66,8 +66,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        # compile (or load from numba's cache: ~0.3 s) the planning kernels before serving,
-        # so no request waits on a compilation
+        # load the planning kernels (the ahead-of-time build, or numba's cache: ~0.3 s;
+        # compiling them if neither has them) and plan tiny tours before serving, so no
+        # request waits on a compilation
         await asyncio.to_thread(warm_up)
         await run_in_threadpool(warm_routes, app)  # also starts anyio's thread pool, as the first request would
         # what exists now lives as long as the service (modules, compiled kernels, the

@@ -280,10 +280,11 @@ def forget_shared_work() -> None:
 
 
 def warm_up() -> float:
-    """Compile (or load from numba's cache) every planning kernel by planning a tiny tour.
+    """Load every planning kernel (the ahead-of-time build, else numba's JIT and its cache)
+    by planning tiny tours with every planner.
 
-    The first plan in a fresh process otherwise pays for it (seconds when nothing is
-    cached). Returns the milliseconds it took.
+    The first plan in a fresh process otherwise pays for it (seconds under the JIT when
+    nothing is cached). Returns the milliseconds it took.
     """
     t0 = time.perf_counter()
     scene = Scene.from_dict({

@@ -133,25 +133,28 @@ def test_plans_without_hard_turns_are_left_alone(case):
 
 
 def test_warm_up_loads_every_kernel_a_default_plan_uses():
-    """In a fresh process, after ``camtrack.warm_up()`` no compiled kernel gets a new
-    signature while default plans of a small room (where the relaxation runs) and of the
-    paper's figure 4 are made: nothing compiles in a user's path."""
+    """In a fresh process under numba's JIT (what runs without the ahead-of-time build),
+    after ``camtrack.warm_up()`` no kernel gets a new signature while default plans of a
+    small room (where the relaxation runs) and of the paper's figure 4 are made: nothing
+    compiles in a user's path. (With the build, nothing compiles at all:
+    ``test_kernels_backend``.)"""
+    import os
     import subprocess
     import sys
 
     code = (
-        "import numba, camtrack, camtrack.kernels as K, importlib, pkgutil\n"
+        "import camtrack\n"
+        "from camtrack.kernels import backend\n"
         "camtrack.warm_up()\n"
-        "mods = [importlib.import_module(f'camtrack.kernels.{m.name}') for m in pkgutil.iter_modules(K.__path__)]\n"
-        "ds = {f'{m.__name__}.{n}': f for m in mods for n, f in vars(m).items()\n"
-        "      if isinstance(f, numba.core.registry.CPUDispatcher)}\n"
-        "before = {k: len(f.signatures) for k, f in ds.items()}\n"
+        "ds = {k.key: k.dispatcher for k in backend.kernels()}\n"
+        "before = {k: len(d.signatures) for k, d in ds.items()}\n"
         "for sid in ('aws-bookstore', 'paper-fig4'):\n"
         "    camtrack.plan_tour(camtrack.bundled_scene(sid))\n"
-        "new = sorted(k for k, f in ds.items() if len(f.signatures) != before[k])\n"
-        "print('NEW', new, 'KERNELS', len(ds), 'LOADED', sum(1 for f in ds.values() if f.signatures))\n"
+        "new = sorted(k for k, d in ds.items() if len(d.signatures) != before[k])\n"
+        "print('NEW', new, 'KERNELS', len(ds), 'LOADED', sum(1 for d in ds.values() if d.signatures))\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    env = dict(os.environ, CAMTRACK_KERNELS="jit")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, env=env)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "NEW []" in out.stdout, out.stdout
     loaded = int(out.stdout.split("LOADED")[1])

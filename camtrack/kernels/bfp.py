@@ -7,21 +7,18 @@ the kernels found ambiguous with shapely) and traces the path back.
 
 from __future__ import annotations
 
-import heapq
 import math
 from typing import NamedTuple
 
-import numba as nb
 import numpy as np
-from numba import types
-from numba.typed import List
 
+from camtrack.kernels.backend import kernel
 from camtrack.kernels.edges import AMBIGUOUS, BOUNDS, COLLISION, DELTA, LEGAL, SPEED, classify_one, edges_in_box
 from camtrack.kernels.packs import camera_xy, in_range, node_cost
 from camtrack.kernels.steps import Forbidden, capsule_hits, distance_dips, forbidden_code, slice_span, step_key
 
-__all__ = ["BFP_EMPTY", "BFP_GOAL", "BFP_NEEDS", "BFP_PAUSED", "HEAP_ENTRY", "SearchOutput", "SearchState", "bfp_kernel",
-           "heap_fill", "heap_size", "new_heap", "queue_key"]
+__all__ = ["BFP_EMPTY", "BFP_GOAL", "BFP_NEEDS", "BFP_PAUSED", "Heap", "SearchOutput", "SearchState", "bfp_kernel",
+           "heap_fill", "heap_pop", "heap_push", "new_heap", "queue_key"]
 
 #: Status codes of :func:`bfp_kernel`.
 BFP_GOAL, BFP_EMPTY, BFP_PAUSED, BFP_NEEDS = 0, 1, 2, 3
@@ -86,7 +83,7 @@ class SearchOutput(NamedTuple):
     need: np.ndarray
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def queue_key(two_level, k, f):
     """OPEN's ordering key of a configuration at slice ``k`` with cost ``f``: ``(-k, f)``
     for section 4's two-level list (deepest bucket first, cheapest within it), ``(f, 0)``
@@ -96,32 +93,112 @@ def queue_key(two_level, k, f):
     return (float(f), 0.0)
 
 
-#: An OPEN entry: (key1, key2, counter, node).
-HEAP_ENTRY = types.Tuple((types.float64, types.float64, types.int64, types.int64))
+class Heap(NamedTuple):
+    """OPEN: a binary min-heap of entries ``(key1, key2, counter, node)`` in arrays.
+
+    Entries compare as tuples (lexicographically); the counter is unique, so the order of
+    pops is the order of the entries, whatever heap holds them (it was a typed list under
+    ``heapq``). Made in Python by :func:`new_heap`; :func:`heap_push` returns the heap,
+    grown (capacity doubled) when it was full.
+
+    Attributes
+    ----------
+    keys : ndarray, shape (capacity, 2)
+        ``key1, key2`` of each entry (:func:`queue_key`).
+    ids : ndarray of int64, shape (capacity, 2)
+        ``counter, node`` of each entry.
+    size : ndarray of int64, shape (1,)
+        Entries in the heap (its first ``size[0]`` rows).
+    """
+
+    keys: np.ndarray
+    ids: np.ndarray
+    size: np.ndarray
 
 
-@nb.njit(cache=True)
-def new_heap():
-    """An empty OPEN heap of :data:`HEAP_ENTRY` (made in compiled code: a typed list made or
-    measured from Python compiles its methods in every process, half a second)."""
-    return List.empty_list(HEAP_ENTRY)
+def new_heap(capacity: int = 1024) -> Heap:
+    """An empty OPEN heap with room for ``capacity`` entries (it grows as needed)."""
+    return Heap(np.empty((capacity, 2)), np.empty((capacity, 2), np.int64), np.zeros(1, np.int64))
 
 
-@nb.njit(cache=True)
-def heap_size(heap):
-    """Entries in OPEN."""
-    return len(heap)
+@kernel(cache=True, inline="always")
+def _before(a1, a2, ac, an, b1, b2, bc, bn):
+    """Whether entry a orders before entry b (as tuples compare)."""
+    if a1 != b1:
+        return a1 < b1
+    if a2 != b2:
+        return a2 < b2
+    if ac != bc:
+        return ac < bc
+    return an < bn
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True)
+def _grown(h):
+    """``h`` with twice the capacity (same entries, same size array)."""
+    cap = h.keys.shape[0]
+    keys = np.empty((2 * cap, 2))
+    ids = np.empty((2 * cap, 2), np.int64)
+    keys[:cap] = h.keys
+    ids[:cap] = h.ids
+    return Heap(keys, ids, h.size)
+
+
+@kernel(cache=True)
+def heap_push(h, key1, key2, counter, node):
+    """Push an entry; returns the heap (a grown one if ``h`` was full)."""
+    pos = h.size[0]
+    if pos == h.keys.shape[0]:
+        h = _grown(h)
+    keys, ids = h.keys, h.ids
+    while pos > 0:  # move the hole up past every parent the entry orders before
+        up = (pos - 1) >> 1
+        if not _before(key1, key2, counter, node, keys[up, 0], keys[up, 1], ids[up, 0], ids[up, 1]):
+            break
+        keys[pos, 0], keys[pos, 1], ids[pos, 0], ids[pos, 1] = keys[up, 0], keys[up, 1], ids[up, 0], ids[up, 1]
+        pos = up
+    keys[pos, 0], keys[pos, 1], ids[pos, 0], ids[pos, 1] = key1, key2, counter, node
+    h.size[0] += 1
+    return h
+
+
+@kernel(cache=True)
+def heap_pop(h):
+    """Remove and return the first entry ``(key1, key2, counter, node)`` (the heap is not empty)."""
+    keys, ids = h.keys, h.ids
+    top = (keys[0, 0], keys[0, 1], ids[0, 0], ids[0, 1])
+    n = h.size[0] - 1
+    h.size[0] = n
+    l1, l2, lc, ln = keys[n, 0], keys[n, 1], ids[n, 0], ids[n, 1]
+    pos = 0
+    while True:  # move the hole down past every child that orders before the last entry
+        child = 2 * pos + 1
+        if child >= n:
+            break
+        right = child + 1
+        if right < n and _before(keys[right, 0], keys[right, 1], ids[right, 0], ids[right, 1],
+                                 keys[child, 0], keys[child, 1], ids[child, 0], ids[child, 1]):
+            child = right
+        if not _before(keys[child, 0], keys[child, 1], ids[child, 0], ids[child, 1], l1, l2, lc, ln):
+            break
+        keys[pos, 0], keys[pos, 1], ids[pos, 0], ids[pos, 1] = keys[child, 0], keys[child, 1], ids[child, 0], ids[child, 1]
+        pos = child
+    if n > 0:
+        keys[pos, 0], keys[pos, 1], ids[pos, 0], ids[pos, 1] = l1, l2, lc, ln
+    return top
+
+
+@kernel(cache=True, nogil=True)
 def heap_fill(heap, two_level, k, costs, nodes):
-    """Push configurations of slice ``k`` (costs, nodes) into an OPEN heap, in order."""
+    """Push configurations of slice ``k`` (costs, nodes) into an OPEN heap, in order (the
+    counter is their index); returns the heap."""
     for a in range(len(nodes)):
         key1, key2 = queue_key(two_level, k, costs[a])
-        heapq.heappush(heap, (key1, key2, a, nodes[a]))
+        heap = heap_push(heap, key1, key2, a, nodes[a])
+    return heap
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def _position(q, tr, st):
     """(k, i, j, x, y) of node ``q`` (-1: the given start)."""
     n_l = len(tr.l)
@@ -137,7 +214,7 @@ def _position(q, tr, st):
     return k, i, j, x, y
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def _candidates(kn, i, j, tr, st, node, ci, cj, cx, cy):
     """The fresh in-grid neighbours of (i, j) in slice ``kn``: fills the arrays, returns
     (count, off-grid count, bounding box of their positions)."""
@@ -165,10 +242,10 @@ def _candidates(kn, i, j, tr, st, node, ci, cj, cx, cy):
     return nc, n_oob, bx0, by0, bx1, by1
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def _admit(heap, two_level, q, kn, nc, c_node, c_code, c_step, c_f, st, out):
     """Mark the classified candidates of one expansion visited and push the legal ones
-    (parent ``q``) into OPEN; return (cheapest legal node or -1, its cost). A legal
+    (parent ``q``) into OPEN; return (cheapest legal node or -1, its cost, the heap). A legal
     candidate whose step from ``q`` is not (``c_step`` > 0: speed, the view distance
     between samples, a forbidden move) is counted under that reason and not marked
     visited: another parent may reach it."""
@@ -187,14 +264,14 @@ def _admit(heap, two_level, q, kn, nc, c_node, c_code, c_step, c_f, st, out):
         st.parent[node] = q
         out.counters[0] += 1
         key1, key2 = queue_key(two_level, kn, c_f[a])
-        heapq.heappush(heap, (key1, key2, out.counters[0], node))
+        heap = heap_push(heap, key1, key2, out.counters[0], node)
         if c_f[a] < best_f:
             best_f = c_f[a]
             best = node
-    return best, best_f
+    return best, best_f, heap
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def _step_code(tr, lim, m, fb, k, qx, qy, cx, cy, disp, legal, lo, hi, key):
     """Why the step from (qx, qy) at slice ``k`` to (cx, cy) is not legal (SPEED, BOUNDS
     for the view distance between samples, COLLISION for the swept disc of a ``legal``
@@ -210,7 +287,7 @@ def _step_code(tr, lim, m, fb, k, qx, qy, cx, cy, disp, legal, lo, hi, key):
     return forbidden_code(fb, lo, hi, key)
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def bfp_kernel(heap, two_level, budget, tr, lim, c, m, v, v_all, st, out):
     """BFP's main loop (figure 2) over a persistent OPEN heap, for up to ``budget`` expansions.
 
@@ -221,7 +298,7 @@ def bfp_kernel(heap, two_level, budget, tr, lim, c, m, v, v_all, st, out):
 
     Parameters
     ----------
-    heap : numba typed list
+    heap : Heap
         OPEN.
     two_level : bool
     budget : int
@@ -234,8 +311,8 @@ def bfp_kernel(heap, two_level, budget, tr, lim, c, m, v, v_all, st, out):
 
     Returns
     -------
-    (status, goal)
-        BFP_GOAL with the goal node; BFP_EMPTY when OPEN ran out; BFP_PAUSED after
+    (status, goal, heap)
+        The heap is OPEN afterwards (a grown one if it filled up). Status BFP_GOAL with the goal node; BFP_EMPTY when OPEN ran out; BFP_PAUSED after
         ``budget`` expansions; BFP_NEEDS when candidates of the next expansion need exact
         codes: their nodes are in ``out.need[1:need[0] + 1]`` and the popped entry is back
         in OPEN unchanged.
@@ -257,10 +334,10 @@ def bfp_kernel(heap, two_level, budget, tr, lim, c, m, v, v_all, st, out):
     ss = len(tr.phi) * n_l
     reasons, counters, deepest, need = out.reasons, out.counters, out.deepest, out.need
     done = 0
-    while len(heap) > 0:
+    while heap.size[0] > 0:
         if done >= budget:
-            return BFP_PAUSED, -1
-        entry = heapq.heappop(heap)
+            return BFP_PAUSED, -1, heap
+        entry = heap_pop(heap)
         q = entry[3]
         k, i, j, qx, qy = _position(q, tr, st)
         kn = k + 1
@@ -295,13 +372,13 @@ def bfp_kernel(heap, two_level, budget, tr, lim, c, m, v, v_all, st, out):
             c_f[a] = node_cost(c, kn, n1, phi, l, disp)
         if n_need:
             need[0] = n_need
-            heapq.heappush(heap, entry)
-            return BFP_NEEDS, -1
+            heap = heap_push(heap, entry[0], entry[1], entry[2], entry[3])
+            return BFP_NEEDS, -1, heap
         done += 1
         counters[1] += 1
         reasons[kn, BOUNDS] += n_oob
         counters[2] += nc
-        best, best_f = _admit(heap, two_level, q, kn, nc, c_node, c_code, c_step, c_f, st, out)
+        best, best_f, heap = _admit(heap, two_level, q, kn, nc, c_node, c_code, c_step, c_f, st, out)
         if best < 0:
             continue
         if kn > deepest[0] or (kn == deepest[0] and best_f < deepest[2]):
@@ -309,5 +386,5 @@ def bfp_kernel(heap, two_level, budget, tr, lim, c, m, v, v_all, st, out):
             deepest[1] = best
             deepest[2] = best_f
         if kn == n_t - 1:
-            return BFP_GOAL, best
-    return BFP_EMPTY, -1
+            return BFP_GOAL, best, heap
+    return BFP_EMPTY, -1, heap

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
+from camtrack.kernels.backend import kernel
 from camtrack.kernels.edges import LEGAL
 from camtrack.kernels.packs import bearing, move_cost, view_cost
 from camtrack.kernels.steps import distance_dips, forbidden_code, slice_span, step_key
@@ -34,7 +34,7 @@ __all__ = ["cameras", "dp_block", "dp_slice", "layout", "relax_rows"]
 COST, PREV_X, PREV_Y, CAM_X, CAM_Y, VIEW, BEST = range(7)
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def layout(tr, c):
     """The padded layout's rows, shape (7, (n_phi + 2) * (n_l + 2)), with the view costs
     (:func:`camtrack.kernels.packs.view_cost`) filled in and the border set."""
@@ -49,7 +49,7 @@ def layout(tr, c):
     return pad
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def cameras(k, tr, x, y):
     """The camera positions of slice ``k`` into the layout rows ``x`` and ``y``
     (:func:`camtrack.kernels.packs.camera_xy`'s arithmetic, the same doubles)."""
@@ -64,7 +64,7 @@ def cameras(k, tr, x, y):
             x[q], y[q] = gx + tr.l[j] * cb, gy + tr.l[j] * sb
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@kernel(cache=True, nogil=True, error_model="numpy")
 def relax_rows(cp, px, py, cx, cy, view, g, lim, c, best, bm, m):
     """The move ``m`` over aligned rows of sources (cost-to-come ``cp``, camera at
     (px, py)) and targets (camera at (cx, cy), view cost ``view``), the guide moving from
@@ -83,7 +83,7 @@ def relax_rows(cp, px, py, cx, cy, view, g, lim, c, best, bm, m):
         bm[q] = m if better else bm[q]
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@kernel(cache=True, nogil=True, inline="always")
 def _fill_row(c_prev, codes, rows, cp, best):
     """One row of the layout from slice ``k - 1``'s cost-to-come and slice ``k``'s codes
     (branch-free); returns (its reachable nodes, the in-grid moves they generate: ``rows``
@@ -100,7 +100,7 @@ def _fill_row(c_prev, codes, rows, cp, best):
     return n_reach, n_trans
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def dp_slice(k, c_prev, codes, tr, lim, c, from_start, c_new, back_row, fb, pad):
     """The cost-to-come of slice ``k`` from that of slice ``k - 1``.
 
@@ -177,7 +177,7 @@ def dp_slice(k, c_prev, codes, tr, lim, c, from_start, c_new, back_row, fb, pad)
     return n_reach, n_trans
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def dp_block(k0, k1, c_prev, tables, tr, lim, c, from_start, sx, sy, back, counts, fb):
     """:func:`dp_slice` for slices ``k0 .. k1 - 1`` in one call.
 

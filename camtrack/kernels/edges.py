@@ -20,10 +20,10 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numba as nb
 import numpy as np
 import shapely
 
+from camtrack.kernels.backend import kernel
 from camtrack.kernels.packs import camera_xy
 
 __all__ = ["AMBIGUOUS", "BOUNDS", "COLLISION", "DELTA", "LEGAL", "N_REASONS", "OCCLUSION", "REASON_NAMES", "SPEED",
@@ -148,7 +148,7 @@ class EdgeGrid(NamedTuple):
         return np.concatenate(offs), (np.concatenate(items) if items else np.zeros(0, np.int64))
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def _bucket(ix0, iy0, ix1, iy1, nx, ny):
     counts = np.zeros(nx * ny + 1, np.int64)
     for e in range(len(ix0)):
@@ -168,7 +168,7 @@ def _bucket(ix0, iy0, ix1, iy1, nx, ny):
 
 
 # ---------------------------------------------------------------------- primitives
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def point_segment(px, py, ax, ay, bx, by):
     """Distance from point p to segment ab."""
     dx, dy = bx - ax, by - ay
@@ -182,7 +182,7 @@ def point_segment(px, py, ax, ay, bx, by):
     return math.sqrt(qx * qx + qy * qy)
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@kernel(cache=True, nogil=True, inline="always")
 def point_segment_distance(px, py, ax, ay, bx, by):
     """Distance from (px, py) to the segment (ax, ay)-(bx, by): GEOS's
     ``Distance::pointToSegment``, operation for operation, so the same double as
@@ -199,7 +199,7 @@ def point_segment_distance(px, py, ax, ay, bx, by):
     return abs(s) * math.sqrt(len2)
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def near_boundary(px, py, cells, start, items, edges, tol):
     """Whether each cell centre (px[a], py[a]) (n,) is nearer than ``tol`` to an edge bucketed
     in its cell ``cells[a]``: to the region's boundary, for ``tol`` far below the cell's size
@@ -217,13 +217,13 @@ def near_boundary(px, py, cells, start, items, edges, tol):
     return out
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def orient(ax, ay, bx, by, cx, cy):
     """Twice the signed area of triangle abc (> 0 counter-clockwise)."""
     return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def segment_segment(ax, ay, bx, by, cx, cy, dx, dy):
     """Distance between segments ab and cd; 0 if they cross."""
     o1 = orient(ax, ay, bx, by, cx, cy)
@@ -236,7 +236,7 @@ def segment_segment(ax, ay, bx, by, cx, cy, dx, dy):
                min(point_segment(cx, cy, ax, ay, bx, by), point_segment(dx, dy, ax, ay, bx, by)))
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def _inside(px, py, g):
     """1 inside the region of grid ``g``, 0 outside, -1 too close to its boundary to say."""
     ix = int((px - g.x0) // g.cell)
@@ -272,14 +272,14 @@ def _inside(px, py, g):
     return flag ^ odd
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def point_inside(px, py, g):
     """1 when (px, py) is inside the region of grid ``g``, 0 outside, -1 too close to its
     boundary to say."""
     return _inside(px, py, g)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _inside_code(px, py, g, inside):
     """``inside`` for a point inside the region of grid ``g``, LEGAL outside, AMBIGUOUS too
     close to its boundary to say (:func:`_inside`)."""
@@ -289,7 +289,7 @@ def _inside_code(px, py, g, inside):
     return inside if ins == 1 else LEGAL
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def min_dist(px, py, radius, g):
     """Distance from (px, py) to the nearest edge of ``g`` within ``radius`` (``inf`` when none is)."""
     best = np.inf
@@ -308,7 +308,7 @@ def min_dist(px, py, radius, g):
     return best
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def _clip_hits(ax, ay, bx, by, tx, ty, delta):
     """Whether segment ab meets the triangle t (3, 2) shrunk inward by ``delta``."""
     area = orient(tx[0], ty[0], tx[1], ty[1], tx[2], ty[2])
@@ -335,7 +335,7 @@ def _clip_hits(ax, ay, bx, by, tx, ty, delta):
     return True
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def edges_in_box(g, candidates, x0, y0, x1, y1, out):
     """Write to ``out`` the edges among ``candidates`` whose bounding box meets
     [x0, x1] x [y0, y1]; return how many."""
@@ -349,7 +349,7 @@ def edges_in_box(g, candidates, x0, y0, x1, y1, out):
 
 
 # ---------------------------------------------------------------------- classification
-@nb.njit(cache=True)
+@kernel(cache=True)
 def _occlusion(cx, cy, tx, ty, width, v, v_local, n_local, tri_x, tri_y):
     """OCCLUSION, LEGAL or AMBIGUOUS: the visibility cone against the view-blocking edges."""
     dx, dy = tx - cx, ty - cy
@@ -391,7 +391,7 @@ def _occlusion(cx, cy, tx, ty, width, v, v_local, n_local, tri_x, tri_y):
     return _inside_code(cx, cy, v, OCCLUSION)
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def cone_code(cx, cy, tx, ty, width, v, v_local, n_local, tri_x, tri_y):
     """OCCLUSION, LEGAL or AMBIGUOUS: one visibility cone (apex (cx, cy), base of ``width``
     centred on (tx, ty)) against the view-blocking edges ``v_local[:n_local]`` of ``v``;
@@ -399,7 +399,7 @@ def cone_code(cx, cy, tx, ty, width, v, v_local, n_local, tri_x, tri_y):
     return _occlusion(cx, cy, tx, ty, width, v, v_local, n_local, tri_x, tri_y)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def collision_code(cx, cy, radius, m):
     """COLLISION, LEGAL or AMBIGUOUS: the camera disc against the motion-blocking edges
     (distance against the radius, and containment)."""
@@ -413,7 +413,7 @@ def collision_code(cx, cy, radius, m):
     return LEGAL
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def collision_codes(cx, cy, radius, m):
     """COLLISION, LEGAL or AMBIGUOUS (n,) uint8 of cameras at (cx, cy) (n,) in bounds: the
     collision test of :func:`classify_one` alone, for cameras whose occlusion is decided
@@ -425,7 +425,7 @@ def collision_codes(cx, cy, radius, m):
     return out
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def classify_one(cx, cy, tx, ty, inr, lim, m, v, v_local, n_local, tri_x, tri_y):
     """Reason code of one camera at (cx, cy) looking at the target (tx, ty).
 
@@ -449,7 +449,7 @@ def classify_one(cx, cy, tx, ty, inr, lim, m, v, v_local, n_local, tri_x, tri_y)
     return LEGAL
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def classify(tx, ty, theta, phi, l, inr, lim, m, v, v_local):
     """Reason codes (n,) uint8 of camera configurations, or AMBIGUOUS.
 
@@ -489,7 +489,7 @@ def near_cells(grid: EdgeGrid, radius: float) -> np.ndarray:
     return out[kc: kc + ny, kc: kc + nx].reshape(-1).astype(np.uint8)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _clear_one(x, y, clearance, near, g):
     ix = int((x - g.x0) // g.cell)
     iy = int((y - g.y0) // g.cell)
@@ -509,7 +509,7 @@ def _clear_one(x, y, clearance, near, g):
     return AMBIGUOUS if ins < 0 else ins
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def clear_grid(xs, ys, clearance, near, g):
     """For the grid of centres ``xs`` x ``ys``, shape (len(ys), len(xs)): 0 where a centre is at
     least ``clearance`` from the region of ``g`` and outside it, 1 where closer or inside,

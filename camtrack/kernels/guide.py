@@ -42,9 +42,9 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
+from camtrack.kernels.backend import kernel
 from camtrack.kernels.edges import segment_segment
 
 __all__ = ["AMBIGUOUS", "BLOCKED", "CLEAR", "FOUND", "GROW", "NO_PATH", "RUNNING", "astar_run", "bucket_edges",
@@ -56,7 +56,7 @@ CLEAR, BLOCKED, AMBIGUOUS = 0, 1, 2
 RUNNING, FOUND, NO_PATH, GROW = 0, 1, 2, 3
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _column_rows(ax, ay, bx, by, w, cx0, cx1, y0, cell, ny):
     """Rows (first, last) of the cells of the column [cx0, cx1] within ``w`` of segment ab
     (last < first when none)."""
@@ -75,7 +75,7 @@ def _column_rows(ax, ay, bx, by, w, cx0, cx1, y0, cell, ny):
     return max(0, int((ylo - y0) // cell)), min(ny - 1, int((yhi - y0) // cell))
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def bucket_edges(edges, x0, y0, cell, nx, ny):
     """CSR buckets ``(start, items)`` of ``edges`` (E, 4) over the ``nx`` x ``ny`` grid of
     ``cell``-sized cells from ``(x0, y0)``: every cell an edge passes through (padded by a
@@ -104,7 +104,7 @@ def bucket_edges(edges, x0, y0, cell, nx, ny):
     return start, items
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def segment_code(ax, ay, bx, by, r, delta, g, stamp, tag):
     """CLEAR when segment ab keeps ``r + delta`` from every edge of grid ``g`` (``> delta``
     for ``r == 0``), BLOCKED when some edge is nearer than ``r - delta`` (or touches it),
@@ -134,7 +134,7 @@ def segment_code(ax, ay, bx, by, r, delta, g, stamp, tag):
     return code
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def segment_codes(a, b, r, delta, g, stamp, tag0):
     """:func:`segment_code` of every segment ``a[i] -> b[i]`` (arrays (n, 2)); tags from ``tag0``."""
     out = np.empty(a.shape[0], np.uint8)
@@ -143,7 +143,7 @@ def segment_codes(a, b, r, delta, g, stamp, tag0):
     return out
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def corner_nodes(a, b, cx, cy, lo, count, kc, ks, rad, box):
     """Nodes of the search: ``a`` (node 0), ``b`` (node 1), then for every corner ``c`` the
     points ``(cx, cy)[c] + rad * (kc, ks)[j mod N]`` for ``j`` in ``lo[c] .. lo[c] + count[c] - 1``
@@ -172,7 +172,7 @@ def corner_nodes(a, b, cx, cy, lo, count, kc, ks, rad, box):
 
 
 # ---------------------------------------------------------------------- the heap
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _before(hf, hg, hn, i, j):
     """Entry i pops before entry j: smaller f, then larger g (deeper), then smaller node."""
     if hf[i] != hf[j]:
@@ -182,7 +182,7 @@ def _before(hf, hg, hn, i, j):
     return hn[i] < hn[j]
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _swap(heap, i, j):
     hf, hg, hn, hp, hs = heap
     hf[i], hf[j] = hf[j], hf[i]
@@ -192,7 +192,7 @@ def _swap(heap, i, j):
     hs[i], hs[j] = hs[j], hs[i]
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def _push(heap, size, f, gval, node, parent, side):
     hf, hg, hn, hp, hs = heap
     i = size
@@ -206,7 +206,7 @@ def _push(heap, size, f, gval, node, parent, side):
     return size + 1
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def _pop(heap, size):
     """Move the first entry to index ``size - 1`` and restore the heap on the rest."""
     hf, hg, hn = heap[0], heap[1], heap[2]
@@ -227,7 +227,7 @@ def _pop(heap, size):
 
 
 # ---------------------------------------------------------------------- tangents
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _side(dx, dy, ax, ay, bx, by, tol):
     """Side (+1 left, -1 right) of direction (dx, dy) on which the vectors a and b (a node's
     polygon neighbours, relative to it) lie, or 0 when they lie on both sides by more than
@@ -239,7 +239,7 @@ def _side(dx, dy, ax, ay, bx, by, tol):
     return 1 if s1 + s2 > 0.0 else -1
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _neighbours(j, geo):
     """The vectors from K vertex j to vertices j - 1 and j + 1 (circumradius ``rad``)."""
     kc, ks, rad, nk = geo
@@ -248,14 +248,14 @@ def _neighbours(j, geo):
     return (rad * (kc[jm] - kc[j0]), rad * (ks[jm] - ks[j0]), rad * (kc[jp] - kc[j0]), rad * (ks[jp] - ks[j0]))
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _node_of(c, j, cjlo, cstart, ccount, nk):
     """The node of corner c at K index j, or -1 when j is outside the corner's range."""
     t = (j - cjlo[c]) & (nk - 1)
     return cstart[c] + t if t < ccount[c] else -1
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def _consider(u, n, gu, su, uvec, nodes, heap, size, state, goal_xy, geo):
     """Push the segment u -> n when it is taut at u (side ``su``, neighbour vectors
     ``uvec``) and tangent at n; returns the new size.
@@ -285,7 +285,7 @@ def _consider(u, n, gu, su, uvec, nodes, heap, size, state, goal_xy, geo):
     return _push(heap, size, gn + h, gn, n, u, sn)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _in_wedge(px, py, su, uvec, margin):
     """Whether the point (px, py) (relative to u) may see a departure taut at u: within
     ``margin`` of the side ``su`` of both of u's polygon edges (always when su == 0)."""
@@ -294,7 +294,7 @@ def _in_wedge(px, py, su, uvec, margin):
     return (su * (px * uvec[1] - py * uvec[0]) >= -margin) and (su * (px * uvec[3] - py * uvec[2]) >= -margin)
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def _expand(u, nodes, corners, heap, size, state, goal_xy, geo):
     """Push the tangent successors of the closed node u and the goal; returns the new size.
 
@@ -346,7 +346,7 @@ def _expand(u, nodes, corners, heap, size, state, goal_xy, geo):
     return _consider(u, 1, gu, su, uvec, nodes, heap, size, state, goal_xy, geo)
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def astar_run(nodes, corners, geo, grid, r, delta, state, heap, size, counters, stamp, max_pops):
     """Run the lazy A* from node 0 to node 1 for at most ``max_pops`` pops.
 

@@ -14,9 +14,9 @@ distances, so that what it calls clear the exact query would too: it only saves 
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
+from camtrack.kernels.backend import kernel
 from camtrack.kernels.edges import orient, point_inside, point_segment, segment_segment
 
 __all__ = ["CLEAR_MARGIN", "point_hulls_clear", "point_hulls_distance"]
@@ -25,7 +25,7 @@ __all__ = ["CLEAR_MARGIN", "point_hulls_clear", "point_hulls_distance"]
 CLEAR_MARGIN = 1e-7
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _inside_convex(px, py, xy, a, b):
     """Whether (px, py) is inside or on the convex ring ``xy[a:b]`` (closed: last = first)."""
     pos = neg = False
@@ -36,7 +36,7 @@ def _inside_convex(px, py, xy, a, b):
     return not (pos and neg)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _edge_distance(ax, ay, bx, by, xy, a, b):
     """Distance from the segment (ax, ay)-(bx, by) to the hull ``xy[a:b]``."""
     if b - a == 1:
@@ -49,7 +49,7 @@ def _edge_distance(ax, ay, bx, by, xy, a, b):
     return d
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _nearest_edge(xy, a, b, r, stop, g):
     """The least distance from the hull ``xy[a:b]`` to the edges of ``g`` whose boxes meet the
     hull's box grown by ``r`` (inf if none): every edge within ``r`` of the hull is among
@@ -77,7 +77,7 @@ def _nearest_edge(xy, a, b, r, stop, g):
     return d
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _hull_clear(xy, a, b, r, g):
     """Whether the hull ``xy[a:b]`` is farther than ``r`` from the region of ``g`` (the module
     docstring; ``r`` includes the margin)."""
@@ -86,7 +86,7 @@ def _hull_clear(xy, a, b, r, g):
     return _nearest_edge(xy, a, b, r, r, g) > r
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _convex_ring(pts, ring):
     """The convex hull of the points ``pts`` (P, 2) into ``ring`` (2 P + 1 rows), by Andrew's
     monotone chain: a closed counter-clockwise ring, or a segment's two ends, or one point;
@@ -118,7 +118,7 @@ def _convex_ring(pts, ring):
     return 2 if n <= 3 else n  # [a, b, a]: the segment ab
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def point_hulls_clear(pts, reach, g):
     """Which convex hulls of the point sets ``pts`` are clear of the region of ``g`` at their
     distance (module docstring), each hull found here (:func:`_convex_ring`) rather than
@@ -146,7 +146,7 @@ def point_hulls_clear(pts, reach, g):
     return out
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def _hull_distance(xy, a, b, cap, g):
     """The distance from the hull ``xy[a:b]`` to the region of ``g``, at most ``cap``; 0 when a
     vertex is inside the region (or too near its boundary to say)."""
@@ -155,7 +155,7 @@ def _hull_distance(xy, a, b, cap, g):
     return min(cap, _nearest_edge(xy, a, b, cap, 0.0, g))
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def point_hulls_distance(pts, cap, g):
     """The distances from the convex hulls of the point sets ``pts`` to the region of ``g``,
     each at most ``cap`` (the edges farther need not be looked at): what ``shapely.distance``

@@ -16,8 +16,9 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numba as nb
 import numpy as np
+
+from camtrack.kernels.backend import kernel
 
 __all__ = ["Costs", "Limits", "Track", "bearing", "camera_xy", "in_range", "move_cost", "node_cost", "step_cost",
            "view_cost"]
@@ -97,14 +98,14 @@ class Costs(NamedTuple):
     l0: float
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def bearing(theta, phi):
     """World bearing from a target heading ``theta`` to a camera at direction ``phi``
     (phi = 0 is right behind)."""
     return theta + math.pi + phi
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def camera_xy(tx, ty, theta, phi, l):
     """World position of a camera at (phi, l) from a target at (tx, ty) heading ``theta``:
     :func:`bearing` ``theta + pi + phi``, distance ``l``."""
@@ -112,31 +113,31 @@ def camera_xy(tx, ty, theta, phi, l):
     return tx + l * math.cos(b), ty + l * math.sin(b)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def in_range(lim, phi, l):
     """The parameter bounds: ``|phi - phi0| <= half`` and ``l_min <= l <= l_max``."""
     return (abs(phi - lim.phi0) <= lim.half + 1e-12) and (l >= lim.l_min - 1e-12) and (l <= lim.l_max + 1e-12)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def view_cost(c, phi, l):
     """``w_direction * f2 + w_distance * f3`` of a configuration."""
     return c.w_dir * (abs(phi - c.phi0) * c.f2s) + c.w_dist * (abs(l - c.l0) * c.f3s)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def move_cost(c, disp):
     """``w_movement * f4`` of a step of world displacement ``disp``."""
     return c.w_mov * (disp * c.f4s)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def step_cost(c, phi, l, disp):
     """A sample's share of a plan's cost: ``w2*f2 + w3*f3 + w4*f4``."""
     return view_cost(c, phi, l) + move_cost(c, disp)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def node_cost(c, k, n1, phi, l, disp):
     """Eq. (1) at slice ``k`` of ``0 .. n1``: ``w1*f1 + w2*f2 + w3*f3 + w4*f4``."""
     return c.w_time * ((n1 - k) / n1) + step_cost(c, phi, l, disp)

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
+from camtrack.kernels.backend import kernel
 from camtrack.kernels.edges import (AMBIGUOUS, BOUNDS, COLLISION, DELTA, LEGAL, OCCLUSION, collision_code,
                                     cone_code, point_segment_distance)
 from camtrack.kernels.packs import bearing, camera_xy
@@ -26,7 +26,7 @@ _CLEAR, _BLOCKED, _OPEN = 0, 1, 2
 _CELL_AMBIGUOUS, _CELL_HIT = 0, 2
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def distance_field(edges, xs, ys, cap):
     """Each raster cell centre's distance to the nearest edge, at most ``cap``.
 
@@ -67,7 +67,7 @@ def distance_field(edges, xs, ys, cap):
     return out
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def column_prechecks(tx, ty, theta, phi, iis, l, in_range, box, grid, mcode, m, out, n_tested):
     """Bounds and collision of every configuration of columns of the grid, in one pass.
 
@@ -135,7 +135,7 @@ def column_prechecks(tx, ty, theta, phi, iis, l, in_range, box, grid, mcode, m, 
     return ok, unsure
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@kernel(cache=True, nogil=True, inline="always")
 def _verdict(f, first_nc, first_deep, m_cover, m_axis, need, rin):
     """The raster's verdict on one cone: clear, blocked or open."""
     if first_deep <= m_axis:
@@ -155,7 +155,7 @@ def _verdict(f, first_nc, first_deep, m_cover, m_axis, need, rin):
     return _OPEN
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def ray_pass(tx, ty, bear, s, field, grid, thr, m_cover, m_axis, need, rin, ok, out):
     """Occlusion verdicts of the raster for columns of cones along their axes.
 
@@ -250,7 +250,7 @@ def ray_pass(tx, ty, bear, s, field, grid, thr, m_cover, m_axis, need, rin, ok, 
     return open_
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def bisect_cones(open_, ok, out, tx, ty, theta, phi, l, width, v, kidx, offs, items, n_tested):
     """Decide the cones the raster left open, with few exact tests: a bisection per column.
 
@@ -338,7 +338,7 @@ def bisect_cones(open_, ok, out, tx, ty, theta, phi, l, width, v, kidx, offs, it
     return amb
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@kernel(cache=True, nogil=True, inline="always")
 def _edges_near_cone(loc, v, tx, ty, theta, phi, l, width, sub):
     """The edges of ``loc`` whose bounding box meets the box of the cone at ``(phi, l)``
     grown by ``8 * DELTA`` (four times the margin of the exact test's own box check) and a

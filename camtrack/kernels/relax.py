@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
+
+from camtrack.kernels.backend import kernel
 
 __all__ = ["hinge_descent"]
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def hinge_descent(q, r, limit, iterations):
     """Projected gradient descent with Nesterov's momentum on
     ``sum_k max(0, |p_(k-1) - 2 p_k + p_(k+1)| - limit)^2 / 2`` over ``|p_k - q_k| <= r_k``,

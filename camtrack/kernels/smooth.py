@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
+from camtrack.kernels.backend import kernel
 from camtrack.kernels.edges import AMBIGUOUS, LEGAL, classify_one, edges_in_box
 from camtrack.kernels.packs import camera_xy, in_range, step_cost
 
@@ -17,7 +17,7 @@ __all__ = ["SMOOTH_BETTER", "SMOOTH_UNDECIDED", "SMOOTH_WORSE", "segment_try", "
 SMOOTH_BETTER, SMOOTH_WORSE, SMOOTH_UNDECIDED = 0, 1, 2
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def segment_try(a, b, phi, l, cam, tr, lim, c, m, v, v_all, out):
     """Samples a+1 .. b-1 of the path replaced by the straight (t, phi, l) segment from a to b.
 
@@ -80,7 +80,7 @@ def segment_try(a, b, phi, l, cam, tr, lim, c, m, v, v_all, out):
     return SMOOTH_WORSE
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(cache=True, nogil=True)
 def smooth_run(a, phi, l, cam, tr, lim, c, m, v, v_all, max_window, out, best):
     """Section 3's smoothing from anchor ``a`` on, in place (see
     :func:`camtrack.tracking.postprocess.smooth_path` for the rule).

@@ -21,9 +21,9 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numba as nb
 import numpy as np
 
+from camtrack.kernels.backend import kernel
 from camtrack.kernels.edges import segment_segment
 
 __all__ = ["DIP_TOL", "Forbidden", "capsule_hits", "distance_dips", "forbidden_code", "no_forbidden", "slice_span", "step_key",
@@ -54,7 +54,7 @@ def no_forbidden() -> Forbidden:
     return Forbidden(np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def step_key(k, cell, move, ss):
     """The key of the move ``move`` (``(di + 1) * 3 + (dj + 1)``) from cell ``cell``
     (``i * n_l + j``; ``ss`` = cells per slice: a given, possibly off-grid, start) of slice
@@ -62,7 +62,7 @@ def step_key(k, cell, move, ss):
     return (k * (ss + 1) + cell) * 9 + move
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def step_keys(k, cell, move, ss):
     """:func:`step_key` of arrays ``k``, ``cell``, ``move`` (int64)."""
     out = np.empty(len(k), np.int64)
@@ -71,7 +71,7 @@ def step_keys(k, cell, move, ss):
     return out
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def slice_span(fb, k, ss):
     """The index range ``[lo, hi)`` of ``fb.keys`` of moves leaving slice ``k``."""
     lo = np.searchsorted(fb.keys, step_key(k, 0, 0, ss))
@@ -79,7 +79,7 @@ def slice_span(fb, k, ss):
     return lo, hi
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def forbidden_code(fb, lo, hi, key):
     """The reason code of ``key`` if it is among ``fb.keys[lo:hi]``, else 0."""
     if lo >= hi:
@@ -90,7 +90,7 @@ def forbidden_code(fb, lo, hi, key):
     return 0
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(cache=True, inline="always")
 def distance_dips(l_min, gx0, gy0, cx0, cy0, gx1, gy1, cx1, cy1):
     """Whether the view distance falls below ``l_min - DIP_TOL`` at some instant of a step
     from camera (cx0, cy0) / guide (gx0, gy0) to (cx1, cy1) / (gx1, gy1), both linear."""
@@ -103,7 +103,7 @@ def distance_dips(l_min, gx0, gy0, cx0, cy0, gx1, gy1, cx1, cy1):
     return math.sqrt(ex * ex + ey * ey) < l_min - DIP_TOL
 
 
-@nb.njit(cache=True)
+@kernel(cache=True)
 def capsule_hits(ax, ay, bx, by, radius, g):
     """Whether the segment from (ax, ay) to (bx, by) comes within ``radius`` of an edge of
     the edge grid ``g`` (:class:`camtrack.kernels.edges.EdgeGrid`): the disc of ``radius``

@@ -39,7 +39,7 @@ from collections.abc import Callable
 import numpy as np
 
 from camtrack.kernels.bfp import (BFP_EMPTY, BFP_NEEDS, BFP_PAUSED, SearchOutput, SearchState, bfp_kernel, heap_fill,
-                                  heap_size, new_heap)
+                                  new_heap)
 from camtrack.kernels.edges import N_REASONS
 from camtrack.kernels.steps import Forbidden, no_forbidden
 from camtrack.termination import Termination
@@ -111,7 +111,7 @@ def best_first_search(
             return _stopped(space, "infeasible", 0, reason_counts(code), 0, 1)
         i_s, j_s = space.nearest_index(phi_s, l_s)
         sx, sy = (float(v) for v in space.camera_xy(0, np.array([phi_s]), np.array([l_s]))[0])
-        heap_fill(heap, two_level, 0, np.zeros(1), np.array([_START], dtype=np.int64))  # (0, 0, 0, _START)
+        heap = heap_fill(heap, two_level, 0, np.zeros(1), np.array([_START], dtype=np.int64))  # (0, 0, 0, _START)
         first_node = _START
         generated = 1
     else:
@@ -130,7 +130,7 @@ def best_first_search(
         c0 = problem.cost.node_cost(0, phi0[legal], l0[legal], 0.0)
         xy0 = space.camera_xy(0, phi0[legal], l0[legal])
         cam0x[legal], cam0y[legal] = xy0[:, 0], xy0[:, 1]
-        heap_fill(heap, two_level, 0, c0, legal.astype(np.int64))
+        heap = heap_fill(heap, two_level, 0, c0, legal.astype(np.int64))
         first_node = int(legal[int(np.argmin(c0))])
         generated = len(codes)
     if n_t == 1:
@@ -141,7 +141,7 @@ def best_first_search(
     state = SearchState(visited, parent, np.full(n_t * ss, 255, dtype=np.uint8), tables, bool(checker.tabulated),
                         cam0x, cam0y, int(i_s), int(j_s), float(sx), float(sy),
                         no_forbidden() if forbidden is None else forbidden)
-    out = SearchOutput(np.zeros((n_t, N_REASONS), dtype=np.int64), np.array([heap_size(heap), 0, generated], dtype=np.int64),
+    out = SearchOutput(np.zeros((n_t, N_REASONS), dtype=np.int64), np.array([int(heap.size[0]), 0, generated], dtype=np.int64),
                        np.array([0.0, float(first_node), float("inf")]), np.zeros(10, dtype=np.int64))
     status, goal, stopped = _run(problem, heap, two_level, state, out, Termination.of(deadline), progress,
                                  max_expanded)
@@ -174,7 +174,7 @@ def _run(problem: TrackingProblem, heap, two_level: bool, state: SearchState, ou
             reason = "timeout"
         if reason is not None:
             return BFP_EMPTY, -1, reason
-        status, goal = bfp_kernel(heap, two_level, CHUNK, *args)
+        status, goal, heap = bfp_kernel(heap, two_level, CHUNK, *args)
         if status == BFP_NEEDS:  # configurations at a decision boundary: decide them exactly
             nodes = out.need[1 : out.need[0] + 1].copy()
             kk, ii, jj = space.unravel(nodes)
