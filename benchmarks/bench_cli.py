@@ -1,12 +1,13 @@
 """``make bench``: the CLI's wall time, process start included, against a minimal pure-Python BFP.
 
-Runs each command ``--repeats`` times (after one warm-up run, so that the compiled kernels
-are cached on disk as after ``make install``) and reports the median and range of the wall
-time: ``python -c pass`` (the interpreter), ``python -c "import numpy, shapely, numba"``
-(the floor of any process that plans with camtrack's kernels), the reference
+Runs each command ``--repeats`` times (after one warm-up run, so that files are in the page
+cache and numba's JIT cache is on disk, as after ``make``) and reports the median and range
+of the wall time: ``python -c pass`` (the interpreter), ``python -c "import numpy,
+shapely"`` (the floor of any process that plans with camtrack's geometry), the reference
 (``reference_bfp.py``: a few dozen lines of standard-library BFP on the same scene and
-tour), and ``camtrack plan paper-fig4`` with the default planner and with BFP. Writes
-benchmarks/results/cli.json.
+tour), ``camtrack plan paper-fig4`` with the default planner and with BFP on the kernels
+compiled ahead of time (``make kernels``), and the default again under numba's JIT
+(``CAMTRACK_KERNELS=jit``: what runs without the build). Writes benchmarks/results/cli.json.
 
 Usage: python benchmarks/bench_cli.py [--repeats N]
 """
@@ -27,11 +28,13 @@ OUT = HERE / "results"
 CAMTRACK = [sys.executable, "-m", "camtrack.cli"]
 COMMANDS = {
     "python -c pass": [sys.executable, "-c", "pass"],
-    "import numpy, shapely, numba": [sys.executable, "-c", "import numpy, shapely, numba"],
+    "import numpy, shapely": [sys.executable, "-c", "import numpy, shapely"],
     "reference BFP (pure Python)": [sys.executable, str(HERE / "reference_bfp.py"), str(ROOT / "scenes" / "paper-fig4.json")],
     "camtrack plan paper-fig4": CAMTRACK + ["plan", "paper-fig4", "--quiet", "--out", "/dev/null"],
     "camtrack plan paper-fig4 --planner bfp": CAMTRACK + ["plan", "paper-fig4", "--planner", "bfp", "--quiet",
                                                           "--out", "/dev/null"],
+    "camtrack plan paper-fig4, JIT kernels": ["env", "CAMTRACK_KERNELS=jit"] + CAMTRACK + [
+        "plan", "paper-fig4", "--quiet", "--out", "/dev/null"],
 }
 
 

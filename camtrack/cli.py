@@ -26,7 +26,7 @@ from camtrack.specs import param_specs
 from camtrack.termination import Termination
 from camtrack.validate import validate_plan
 
-__all__ = ["main"]
+__all__ = ["main", "readable_json"]
 
 
 class _Progress:
@@ -190,6 +190,32 @@ def _plan_doc(args: argparse.Namespace, params: dict[str, Any], weights: dict[st
     return doc
 
 
+def readable_json(doc: dict) -> str:
+    """``doc`` as JSON with a line per member, and a line per item of a member that is a
+    list of objects (a plan's samples, a scene's obstacles): readable and diffable, and
+    written by json's C encoder (``indent`` takes its pure-Python one: 30 ms for a plan of
+    515 samples, as long as the search).
+
+    >>> print(readable_json({"a": 1, "b": [{"c": 2}, {"c": 3}], "d": [1, 2]}))
+    {
+     "a": 1,
+     "b": [
+      {"c": 2},
+      {"c": 3}
+     ],
+     "d": [1, 2]
+    }
+    """
+    lines = []
+    for key, value in doc.items():
+        head = f" {json.dumps(key)}: "
+        if isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            lines.append(head + "[\n" + ",\n".join("  " + json.dumps(v) for v in value) + "\n ]")
+        else:
+            lines.append(head + json.dumps(value))
+    return "{\n" + ",\n".join(lines) + "\n}" if lines else "{}"
+
+
 def cmd_plan(args: argparse.Namespace) -> int:
     """Plan SCENE's tour (or ``--waypoints``) or a request document, the options over it."""
     try:
@@ -214,7 +240,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         return _fail(_named(e, params, weights))
     except ValueError as e:
         return _fail(str(e))
-    text = json.dumps(plan.to_dict(), indent=None if args.compact else 1)
+    text = json.dumps(plan.to_dict()) if args.compact else readable_json(plan.to_dict())
     if args.out:
         Path(args.out).write_text(text + "\n", encoding="utf-8")
     else:
@@ -299,7 +325,7 @@ def cmd_import(args: argparse.Namespace) -> int:
         scene = load_scene(args.map, scen=scen, level=level)
     except (FieldError, ValueError) as e:
         return _fail(str(e))
-    text = json.dumps(scene.to_dict(), indent=1)
+    text = readable_json(scene.to_dict())
     if args.out:
         Path(args.out).write_text(text + "\n", encoding="utf-8")
     else:

@@ -24,8 +24,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
-from PIL import Image, UnidentifiedImageError
 
 from camtrack.scene.model import DEFAULT_LIMITS, Scene, SceneError, SceneLimits
 from camtrack.scene.raster import occupancy_to_obstacles, raster_bounds
@@ -125,6 +123,8 @@ def _read_image(data: bytes, *, where: str) -> tuple[np.ndarray, np.ndarray | No
     uint8 for 8-bit grey images (PGM, mode L), float otherwise (colour means, 16 bits)."""
     if data[:2] in (b"P5", b"P2"):
         return read_pgm(data, where=where), None
+    from PIL import Image, UnidentifiedImageError  # Pillow only for maps that need it (a plan does not)
+
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
@@ -182,6 +182,8 @@ def parse_ros_yaml(yaml_text: str, *, where: str = "yaml") -> dict[str, Any]:
         ``image`` (str), ``resolution``, ``origin`` (x, y, yaw), ``negate`` (bool),
         ``occupied_thresh``, ``free_thresh``, ``mode``.
     """
+    import yaml  # only an import of a ROS map reads YAML
+
     try:
         meta = yaml.safe_load(yaml_text)
     except yaml.YAMLError as e:
