@@ -35,7 +35,7 @@ COPY static ./static
 # (python:3.11-slim has none: they run under numba's JIT), and load them once so the image
 # carries numba's cache (the service would otherwise compile them, for seconds, on its first start).
 RUN pip install . ${EXTRA_PIP} \
- && (python -m camtrack.kernels.build || true) \
+ && (python -m camtrack.build_kernels || true) \
  && python -c "import camtrack; print('kernels ready in %.0f ms' % camtrack.warm_up())" \
  && mkdir -p /data /app/.numba-cache && chown -R camtrack:camtrack /data /app/.numba-cache
 

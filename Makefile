@@ -31,7 +31,7 @@ install-run: $(RUN_STAMP)
 # the planning kernels compiled ahead of time for this machine (numba's pycc, ~30 s), when the
 # sources, numba, Python or the CPU changed; if it fails, they run under numba's JIT
 kernels:
-	-@$(BIN)/python -m camtrack.kernels.build --if-stale
+	-@$(BIN)/python -m camtrack.build_kernels --if-stale
 
 run: install-run kernels
 	@$(BIN)/python -m app & pid=$$!; trap 'kill $$pid 2>/dev/null; wait $$pid' INT TERM; \

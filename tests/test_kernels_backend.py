@@ -51,7 +51,7 @@ def _run(code: str, **env) -> dict:
 
 
 def test_make_built_the_kernels_for_this_machine():
-    """``make`` ran ``python -m camtrack.kernels.build``: this process loads its module."""
+    """``make`` ran ``python -m camtrack.build_kernels``: this process loads its module."""
     ok, why = backend.compiled_status()
     assert ok, why
     manifest = json.loads(backend.MANIFEST.read_text())
@@ -145,7 +145,7 @@ def test_type_specs_of_the_manifest():
     """What the build writes for numba's types, and what it cannot export."""
     import numba
 
-    from camtrack.kernels.build import type_spec
+    from camtrack.build_kernels import type_spec
 
     assert type_spec(numba.typeof(np.zeros((2, 3)))) == ["array", "float64", 2, "C"]
     assert type_spec(numba.typeof(np.zeros((4, 4), np.int8)[:, 1])) == ["array", "int8", 1, "A"]

@@ -7,7 +7,7 @@ formulas), :mod:`~camtrack.kernels.edges` (edge grids, reason codes, classificat
 :mod:`~camtrack.kernels.guide`, :mod:`~camtrack.kernels.raster`, :mod:`~camtrack.kernels.steps`,
 :mod:`~camtrack.kernels.hulls`, :mod:`~camtrack.kernels.relax`. They are numba's nopython
 Python; :mod:`~camtrack.kernels.backend` runs them compiled ahead of time
-(:mod:`~camtrack.kernels.build`, ``make kernels``) or under numba's JIT. The long ones
+(:mod:`~camtrack.build_kernels`, ``make kernels``) or under numba's JIT. The long ones
 release the GIL (``nogil``), so the service keeps answering while a plan runs.
 """
 

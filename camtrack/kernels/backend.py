@@ -3,7 +3,7 @@
 The kernel modules decorate their functions with :func:`kernel` instead of ``numba.njit``.
 Importing them does not import numba: a :class:`Kernel` decides what runs at its first call.
 
-- **Ahead of time** (``compiled``). ``python -m camtrack.kernels.build`` (run by ``make``)
+- **Ahead of time** (``compiled``). ``python -m camtrack.build_kernels`` (run by ``make``)
   compiles every kernel Python calls, with the argument types a warm-up plan gave it, into one
   extension module beside these sources (numba's ``pycc``; numba is not needed to load it).
   Its manifest names, for each exported function, the argument types it was compiled for,
@@ -154,7 +154,7 @@ def source_digest() -> str:
     Python's versions, and this machine's CPU (the build targets the host's instructions)."""
     h = hashlib.sha256()
     for path in sorted(HERE.glob("*.py")):
-        if path.name not in ("backend.py", "build.py"):
+        if path.name != "backend.py":
             h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
     h.update(_cpu_id().encode())
     h.update(sys.version.encode())
@@ -200,7 +200,7 @@ def _load_compiled() -> tuple[bool, str]:
         return False, "CAMTRACK_KERNELS=jit"
     ok, why = _open_manifest()
     if not ok and mode == "compiled":
-        raise RuntimeError(f"CAMTRACK_KERNELS=compiled but {why}: run `python -m camtrack.kernels.build`")
+        raise RuntimeError(f"CAMTRACK_KERNELS=compiled but {why}: run `python -m camtrack.build_kernels`")
     return ok, why
 
 
@@ -208,7 +208,7 @@ def _open_manifest() -> tuple[bool, str]:
     try:
         manifest = json.loads(MANIFEST.read_text())
     except (OSError, ValueError):
-        return False, "no compiled kernels (python -m camtrack.kernels.build makes them)"
+        return False, "no compiled kernels (python -m camtrack.build_kernels makes them)"
     path = HERE / manifest.get("file", "")
     if manifest.get("digest") != source_digest():
         return False, "the compiled kernels are stale (sources, Python or CPU changed)"

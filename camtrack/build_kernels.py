@@ -1,4 +1,4 @@
-"""Compile the kernels ahead of time: ``python -m camtrack.kernels.build``.
+"""Compile the kernels ahead of time: ``python -m camtrack.build_kernels``.
 
 Plans small tours with every planner under numba's JIT, then compiles every signature the
 JIT compiled (a kernel called from Python or from another kernel, with those argument types) with numba's
@@ -149,7 +149,7 @@ def build(verbose: bool = True) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m camtrack.kernels.build", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m camtrack.build_kernels", description=__doc__.splitlines()[0])
     parser.add_argument("--quiet", action="store_true")
     parser.add_argument("--if-stale", action="store_true",
                         help="do nothing if this process could use the compiled kernels already")
