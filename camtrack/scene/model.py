@@ -338,7 +338,7 @@ class Scene:
             raise ValueError(f"unknown obstacle kind {kind!r}; use one of {', '.join(_KINDS)}")
         grid = self._edge_grids.get(kind)
         if grid is None:
-            from camtrack.kernels.edges import EdgeGrid as Grid  # numba loads only once something plans
+            from camtrack.kernels.edges import EdgeGrid as Grid  # the kernels load only once something plans
 
             obstacles = {"motion": self.motion_obstacles, "view": self.view_obstacles, "any": self.obstacles}[kind]
             geometry = self._prepared(kind, obstacles) if obstacles else None
