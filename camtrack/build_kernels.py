@@ -134,11 +134,12 @@ def build(verbose: bool = True) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         built = _compile(entries, Path(tmp))
         target = backend.HERE / built.name
-        shutil.copyfile(built, target.with_suffix(".tmp"))
-        os.replace(target.with_suffix(".tmp"), target)
+        part = target.with_name(f".{target.name}.{os.getpid()}.part")  # builds racing each other: one wins whole
+        shutil.copyfile(built, part)
+        os.replace(part, target)
     manifest = {"digest": backend.source_digest(), "numba": backend.numba_version(), "file": target.name,
                 "size": target.stat().st_size, "exports": exports, "jit_only": skipped}
-    tmp_manifest = backend.MANIFEST.with_suffix(".tmp")
+    tmp_manifest = backend.MANIFEST.with_name(f".{backend.MANIFEST.name}.{os.getpid()}.part")
     tmp_manifest.write_text(json.dumps(manifest, indent=1, sort_keys=True))
     os.replace(tmp_manifest, backend.MANIFEST)
     if verbose:

@@ -39,6 +39,7 @@ import hashlib
 import importlib.machinery
 import importlib.util
 import json
+import logging
 import os
 import sys
 import threading
@@ -49,6 +50,8 @@ import numpy as np
 
 __all__ = ["MANIFEST", "MODULE_NAME", "Kernel", "compiled_status", "fallbacks", "kernel", "kernels",
            "numba_version", "source_digest", "use_jit"]
+
+log = logging.getLogger("camtrack.kernels")
 
 HERE = Path(__file__).resolve().parent
 #: The compiled module's import name and its manifest's path.
@@ -236,6 +239,7 @@ def _compiled_variants(key: str) -> list[tuple[Callable, Callable]]:
             variants.append((getattr(module, entry["symbol"]), check))
     if not variants:
         _FALLBACKS[key] = "not in the compiled module"
+        log.warning("kernel %s runs under numba's JIT: not in the compiled module", key)
     return variants
 
 
@@ -260,7 +264,9 @@ def _checked(k: Kernel, variants: list[tuple[Callable, Callable]]) -> Callable:
 
 
 def _fallback(k: Kernel, args: tuple):
-    _FALLBACKS.setdefault(k.key, "argument types " + ", ".join(_describe(a) for a in args))
+    if k.key not in _FALLBACKS:
+        _FALLBACKS[k.key] = why = "argument types " + ", ".join(_describe(a) for a in args)
+        log.warning("kernel %s runs under numba's JIT: the compiled module has no variant for %s", k.key, why)
     return k.jit()(*args)
 
 
