@@ -67,9 +67,23 @@ export class MapView {
   // -- view: zoom, pan, fit ---------------------------------------------------------------
   fit() {
     if (!this.scene) return;
-    const [x0, y0, x1, y1] = this.scene.bounds, W = x1 - x0, H = y1 - y0, pad = Math.max(W, H) * 0.015;
-    this.view = { x: -pad, y: -pad, w: W + 2 * pad, h: H + 2 * pad };
+    const [x0, y0, x1, y1] = this.knownBox(), W = x1 - x0, H = y1 - y0, pad = Math.max(W, H) * 0.015;
+    this.view = { x: this.X(x0) - pad, y: this.Y(y1) - pad, w: W + 2 * pad, h: H + 2 * pad };
     this._applyView();
+  }
+
+  /** What fit() shows: the bounds; on a map with unknown cells (a ROS map's unscanned
+   *  surroundings), the extent of what is known (the other obstacles) and of the tour. */
+  knownBox() {
+    const b = this.scene.bounds, obstacles = this.scene.obstacles;
+    const unknown = (o) => (o.kind || "").toLowerCase() === "unknown";
+    if (!obstacles.some(unknown)) return b;
+    const box = [Infinity, Infinity, -Infinity, -Infinity];
+    const add = ([x, y]) => { box[0] = Math.min(box[0], x); box[1] = Math.min(box[1], y); box[2] = Math.max(box[2], x); box[3] = Math.max(box[3], y); };
+    for (const o of obstacles) if (!unknown(o)) o.polygon.forEach(add);
+    (this.scene.tour?.waypoints || []).forEach(add);
+    const c = [Math.max(b[0], box[0]), Math.max(b[1], box[1]), Math.min(b[2], box[2]), Math.min(b[3], box[3])];
+    return c[2] > c[0] && c[3] > c[1] ? c : b;
   }
 
   zoomAt(factor, clientX, clientY) {

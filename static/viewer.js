@@ -49,9 +49,10 @@ export class ViewerEmbed {
     await api("/api/viewer/show", { method: "POST", json: { plan_id: planId } }).catch(() => null);
   }
 
-  async clear() {
+  /** Show no plan: on scene ``sceneId`` (the page's, before its first plan), else on the one shown. */
+  async clear(sceneId = null) {
     if (!this.enabled) return;
-    await api("/api/viewer/clear", { method: "POST" }).catch(() => null);
+    await api("/api/viewer/clear", { method: "POST", ...(sceneId ? { json: { scene_id: sceneId } } : {}) }).catch(() => null);
   }
 
   async follow(target) {

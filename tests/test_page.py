@@ -10,6 +10,7 @@ the 515-step paper case. The helpers here serve the other page tests (``test_pag
 from __future__ import annotations
 
 import statistics
+import time
 from pathlib import Path
 
 import httpx
@@ -204,4 +205,32 @@ def test_infeasible_tour_marks_failure(browser, server: LiveServer) -> None:
     assert page.get_attribute("#status", "class").split()[-1] == "bad"
     screenshot(page, "page-infeasible.png")
     assert not console.errors, console.errors
+    page.close()
+
+
+def test_a_map_with_unknown_cells_opens_on_what_is_known(browser, server: LiveServer) -> None:
+    """A ROS map (TurtleBot3's world: a 5.6 x 5.2 m hexagon in 19.2 x 19.2 m of unscanned
+    cells) uploaded as its YAML and image opens fitted to its walls, not to its bounds;
+    the factory (no unknown cells) still opens on its bounds."""
+    page, console = open_page(browser, server)
+    box = "document.getElementById('map').getAttribute('viewBox').split(' ').map(Number)"
+    factory = page.evaluate(box)
+    assert factory[2] > 100  # the factory: 100 m wide plus the margin
+    ros = Path(__file__).parent / "data" / "ros_maps" / "turtlebot3"
+    page.set_input_files("#upload", [str(ros / "map.yaml"), str(ros / "map.pgm")])
+    page.wait_for_function("document.querySelectorAll('#obstacles path.unknown').length > 0", timeout=T)
+    x, y, w, h = page.evaluate(box)
+    assert 5.6 <= w <= 6.0 and 5.2 <= h <= 6.0, (x, y, w, h)  # the walls' extent, 1.5 % margin
+    # the view (SVG units from the bounds' top-left corner) holds the walls: x in [-2.9, 2.7] m
+    assert x <= -2.9 + 10.0 <= x + 0.2 and x + w >= 2.7 + 10.0
+    page.locator("#zoom-fit").click()  # fit shows the same
+    assert page.evaluate(box) == [x, y, w, h]
+    # no tour yet, so no plan: the 3D viewer shows the uploaded map, not the factory's last plan
+    uploaded = page.evaluate("window.__camtrack.sceneId")
+    assert uploaded != "factory"
+    deadline = time.monotonic() + 30
+    while (state := viewer_state(server, page))["scene_id"] != uploaded and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert state["scene_id"] == uploaded and state["plan_id"] is None, state
+    assert not [e for e in console.errors if "/api/scenes" not in e], console.errors
     page.close()
