@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -170,6 +171,56 @@ def test_the_compiled_distance_field_is_shapelys_to_the_bit(sid) -> None:
     want[which] = np.minimum(dist, cap)
     np.testing.assert_array_equal(got.ravel(), want)
     assert (got < cap).any() and (got == cap).any()
+
+
+def _parity_cases():
+    """(name, geometry, xs, ys): every bundled scene's obstacles on a lattice that does not line
+    up with them, a ROS map's on the raster's own lattice (cell centres on its grid-aligned
+    walls), and random polygons with holes and shared vertices."""
+    import shapely
+
+    from camtrack.scene import load_scene
+    from camtrack.tracking.table import default_cell
+
+    out = []
+    for sid, scene in sorted(bundled_scenes().items()):
+        x0, y0, x1, y1 = scene.bounds
+        out.append((sid, scene.any_geometry, np.linspace(x0 - 1.3, x1 + 0.7, 203), np.linspace(y0 - 0.9, y1 + 1.1, 187)))
+    ros = load_scene(str(Path(__file__).parent / "data" / "ros_maps" / "turtlebot3" / "map.yaml"))
+    cell = default_cell(scene_defaults(ros), ros.bounds)
+    x0, y0, x1, y1 = ros.bounds
+    out.append(("turtlebot3", ros.any_geometry, np.arange(x0 - 2 * cell, x1 + 2 * cell, cell) + cell / 2,
+                np.arange(y0 - 2 * cell, y1 + 2 * cell, cell) + cell / 2))
+    rng = np.random.default_rng(3)
+    for k in range(20):
+        blobs = [shapely.Point(rng.uniform(0, 10, 2)).buffer(rng.uniform(0.5, 2.5), quad_segs=int(rng.integers(1, 6)))
+                 for _ in range(int(rng.integers(1, 6)))]
+        geom = shapely.union_all(blobs).difference(shapely.Point(rng.uniform(2, 8, 2)).buffer(0.7))
+        grid = np.round(np.linspace(-1, 11, 97), int(rng.integers(0, 3)))  # rows through vertices sometimes
+        out.append((f"random-{k}", geom, np.unique(grid), np.unique(grid + 0.125 * k)))
+    return out
+
+
+def test_the_crossing_parity_is_shapelys_containment() -> None:
+    """The raster's signs: ``lattice_parity`` equals ``shapely.contains_xy`` at every lattice
+    point farther from the boundary than ``SIGN_TOL`` (nearer ones the raster asks shapely)."""
+    import shapely
+
+    from camtrack.kernels.raster import distance_field, lattice_parity
+    from camtrack.tracking.table import SIGN_TOL, _boundary_edges
+
+    checked = near = 0
+    for name, geom, xs, ys in _parity_cases():
+        edges = _boundary_edges(geom)
+        got = lattice_parity(edges, xs, ys)
+        X, Y = np.meshgrid(xs, ys)
+        want = shapely.contains_xy(geom, X, Y)
+        far = distance_field(edges, xs, ys, 1.0) > SIGN_TOL * max(1.0, float(np.abs(edges).max()))
+        assert np.array_equal(got[far], want[far]), name
+        assert want.any() and (~want).any(), name
+        checked += int(far.sum())
+        near += int((~far).sum())
+    assert checked > 500_000 and near > 0  # near: the ROS map's cell centres on its walls
 
 
 def test_plans_of_one_legality_share_their_tables(monkeypatch):

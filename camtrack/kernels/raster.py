@@ -19,7 +19,7 @@ from camtrack.kernels.edges import (AMBIGUOUS, BOUNDS, COLLISION, DELTA, LEGAL, 
                                     cone_code, point_segment_distance)
 from camtrack.kernels.packs import bearing, camera_xy
 
-__all__ = ["bisect_cones", "column_prechecks", "distance_field", "ray_pass"]
+__all__ = ["bisect_cones", "column_prechecks", "distance_field", "lattice_parity", "ray_pass"]
 
 _CLEAR, _BLOCKED, _OPEN = 0, 1, 2
 #: The motion raster's per-cell verdicts (camtrack.tracking.table.ClearanceRaster.verdicts).
@@ -64,6 +64,51 @@ def distance_field(edges, xs, ys, cap):
                 d = point_segment_distance(xs[i], py, ax, ay, bx, by)
                 if d < out[j, i]:
                     out[j, i] = d
+    return out
+
+
+@kernel(cache=True, nogil=True)
+def lattice_parity(edges, xs, ys):
+    """Whether each lattice point ``(xs[i], ys[j])`` lies inside the region whose boundary is
+    ``edges``: the parity of the edges a ray from it towards +x crosses.
+
+    The crossing-number rule: an edge counts on row ``y`` when ``min(ay, by) <= y <
+    max(ay, by)`` (compared exactly, so a ray through a vertex counts it once), and crosses
+    the ray of every point left of its crossing. Right for every point off the boundary;
+    a crossing's abscissa carries rounding of a few ulps of the coordinates, so a point
+    nearer an edge than that may come out wrong, and callers decide those otherwise.
+
+    Parameters
+    ----------
+    edges : ndarray, shape (E, 4)
+        The rings' segments (ax, ay, bx, by).
+    xs, ys : ndarray, shape (nx,), (ny,)
+        Increasing.
+
+    Returns
+    -------
+    ndarray of bool, shape (ny, nx)
+    """
+    nx, ny = len(xs), len(ys)
+    flips = np.zeros((ny, nx + 1), np.uint8)
+    for e in range(edges.shape[0]):
+        ax, ay, bx, by = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
+        if ay == by:
+            continue
+        lo, hi = min(ay, by), max(ay, by)
+        j = np.searchsorted(ys, lo)  # the first row at or above lo
+        while j < ny and ys[j] < hi:
+            x = ax + (ys[j] - ay) * (bx - ax) / (by - ay)
+            i = np.searchsorted(xs, x)  # the points strictly left of the crossing: [0, i)
+            flips[j, 0] ^= 1
+            flips[j, i] ^= 1
+            j += 1
+    out = np.zeros((ny, nx), np.bool_)
+    for j in range(ny):
+        odd = 0
+        for i in range(nx):
+            odd ^= flips[j, i]
+            out[j, i] = odd == 1
     return out
 
 

@@ -56,7 +56,7 @@ import shapely
 
 from camtrack.geometry import EPS
 from camtrack.kernels.packs import Limits
-from camtrack.kernels.raster import bisect_cones, column_prechecks, distance_field, ray_pass
+from camtrack.kernels.raster import bisect_cones, column_prechecks, distance_field, lattice_parity, ray_pass
 from camtrack.scene import Scene
 from camtrack.tracking.space import TrackingSpace
 from camtrack.tracking.memo import SharedLRU
@@ -79,6 +79,9 @@ OUTSIDE_BAND = np.uint8(255)
 #: Absolute tolerance (scene units) kept between a raster bound and a decision threshold:
 #: far above the rounding error of the distances and positions involved.
 TOL = 1e-7
+#: Relative to the largest coordinate: raster cell centres nearer an edge than this get their
+#: sign from shapely, not from the crossing parity (whose crossings round by a few ulps).
+SIGN_TOL = 1e-11
 
 
 #: Clearance rasters by scene and raster parameters (planning runs in several worker threads).
@@ -153,10 +156,17 @@ def _build_raster(geometry: shapely.Geometry, bounds: tuple[float, float, float,
     ys = y0 + cell * (np.arange(ny) + 0.5)
     field = np.full((ny, nx), cap)
     if geometry is not None and not geometry.is_empty:
-        shapely.prepare(geometry)
-        X, Y = np.meshgrid(xs, ys)
-        inside = shapely.contains_xy(geometry, X, Y)
-        d = distance_field(_boundary_edges(geometry), xs, ys, cap)
+        edges = _boundary_edges(geometry)
+        d = distance_field(edges, xs, ys, cap)
+        # the sign: the rings' crossing parity (0.3 ms on paper-fig4's 516 x 516 cells, shapely's
+        # contains_xy 20 ms), and contains_xy itself for the centres too near an edge for the
+        # parity's rounding (the same answer as contains_xy for every cell)
+        inside = lattice_parity(edges, xs, ys)
+        unsure = d <= SIGN_TOL * max(1.0, float(np.abs(edges).max(initial=0.0)))
+        if unsure.any():
+            shapely.prepare(geometry)
+            iy, ix = np.nonzero(unsure)
+            inside[iy, ix] = shapely.contains_xy(geometry, xs[ix], ys[iy])
         field = np.where(inside, -d, d)
     return ClearanceRaster(float(x0), float(y0), float(cell), field, float(cap))
 
