@@ -10,7 +10,7 @@ FastAPI uses for its own validation errors):
 
 Other service errors, each its own small class:
 
-- :class:`NotFound` (:class:`PlanNotFound`, :class:`SceneNotFound`) -> 404 ``{"detail": message}``;
+- :class:`NotFound` (:class:`PlanNotFound`) -> 404 ``{"detail": message}``;
 - :class:`Conflict` (:class:`SceneConflict`) -> 409 ``{"detail": message}``;
 - :class:`ServiceBusy` -> 503 ``{"detail": {"error": "busy", "message": ...}}`` with
   ``Retry-After``;
@@ -29,7 +29,7 @@ from starlette.responses import JSONResponse
 
 from camtrack.errors import FieldError
 
-__all__ = ["ClientGone", "Conflict", "LimitError", "NotFound", "PlanNotFound", "PlanTimeout", "SceneConflict", "SceneNotFound", "ServiceBusy",
+__all__ = ["ClientGone", "Conflict", "LimitError", "NotFound", "PlanNotFound", "PlanTimeout", "SceneConflict", "ServiceBusy",
            "ServiceError", "ServiceFieldError", "document_error_responses", "install_handlers", "where_to_loc"]
 
 _ID_NOTE = re.compile(r"\s*\(id '(?:[^'\\]|\\.)*'\)|\s*\(id \"(?:[^\"\\]|\\.)*\"\)")
@@ -87,14 +87,6 @@ class PlanNotFound(NotFound):
     def __init__(self, plan_id: str) -> None:
         super().__init__(f"no plan with id {plan_id!r}")
         self.plan_id = plan_id
-
-
-class SceneNotFound(NotFound):
-    """No scene with this id (bundled or uploaded)."""
-
-    def __init__(self, scene_id: str) -> None:
-        super().__init__(f"no scene with id {scene_id!r}")
-        self.scene_id = scene_id
 
 
 class Conflict(ServiceError):

@@ -164,7 +164,7 @@ function clearPlan(reason, kind = "warn", { offline = false } = {}) {
   setExports(null);
   pip.draw(null, 0.5, 0.3, true);
   status(reason, kind);
-  viewer.clear(S.sceneId);
+  viewer.clear();
 }
 
 function showPlan(plan, { roundTripMs = null, changeAt = null, key = null } = {}) {

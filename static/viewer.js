@@ -49,10 +49,9 @@ export class ViewerEmbed {
     await api("/api/viewer/show", { method: "POST", json: { plan_id: planId } }).catch(() => null);
   }
 
-  /** Show no plan: on scene ``sceneId`` (the page's, before its first plan), else on the one shown. */
-  async clear(sceneId = null) {
+  async clear() {
     if (!this.enabled) return;
-    await api("/api/viewer/clear", { method: "POST", ...(sceneId ? { json: { scene_id: sceneId } } : {}) }).catch(() => null);
+    await api("/api/viewer/clear", { method: "POST" }).catch(() => null);
   }
 
   async follow(target) {

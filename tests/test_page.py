@@ -10,7 +10,6 @@ the 515-step paper case. The helpers here serve the other page tests (``test_pag
 from __future__ import annotations
 
 import statistics
-import time
 from pathlib import Path
 
 import httpx
@@ -225,12 +224,5 @@ def test_a_map_with_unknown_cells_opens_on_what_is_known(browser, server: LiveSe
     assert x <= -2.9 + 10.0 <= x + 0.2 and x + w >= 2.7 + 10.0
     page.locator("#zoom-fit").click()  # fit shows the same
     assert page.evaluate(box) == [x, y, w, h]
-    # no tour yet, so no plan: the 3D viewer shows the uploaded map, not the factory's last plan
-    uploaded = page.evaluate("window.__camtrack.sceneId")
-    assert uploaded != "factory"
-    deadline = time.monotonic() + 30
-    while (state := viewer_state(server, page))["scene_id"] != uploaded and time.monotonic() < deadline:
-        time.sleep(0.2)
-    assert state["scene_id"] == uploaded and state["plan_id"] is None, state
     assert not [e for e in console.errors if "/api/scenes" not in e], console.errors
     page.close()

@@ -276,19 +276,3 @@ async def _unknown(server: LiveServer, plan_id: str) -> None:
         status = next(x for x in gui_markdown(c) if f"plan `{plan_id}`" in x)
         assert "<img" not in status and "](javascript" not in status and "**b**" not in status
         assert "&lt;img" in status
-
-
-def test_clear_shows_the_scene_it_is_given(server: LiveServer) -> None:
-    """``POST /api/viewer/clear``: without a body the session's viewer keeps its scene and
-    drops its plan; with a scene id it shows that scene; an unknown id is a 404."""
-    plan = _post(server, "/api/plans", "sess-c", json={"scene_id": "museum"}).json()
-    assert _post(server, "/api/viewer/show", "sess-c", json={"plan_id": plan["id"]}).status_code == 200
-    st = _post(server, "/api/viewer/clear", "sess-c").json()
-    assert st["plan_id"] is None and st["scene_id"] == "museum"
-    st = _post(server, "/api/viewer/clear", "sess-c", json={"scene_id": "paper-fig4"}).json()
-    assert st["plan_id"] is None and st["scene_id"] == "paper-fig4"
-    r = _post(server, "/api/viewer/clear", "sess-c", json={"scene_id": "no-such-scene"})
-    assert r.status_code == 404 and "no-such-scene" in r.json()["detail"]
-    assert _post(server, "/api/viewer/clear", "sess-c", json={"scene_id": "../x"}).status_code == 422
-    st = httpx.get(f"{server.base}/api/viewer", headers={"X-Camtrack-Session": "sess-c"}).json()["state"]
-    assert st["scene_id"] == "paper-fig4"

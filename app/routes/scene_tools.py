@@ -24,7 +24,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from app.catalog import SCENE_ID_PATTERN, SceneCatalog
 from app.deps import get_catalog
-from app.errors import SceneNotFound, ServiceFieldError
+from app.errors import NotFound, ServiceFieldError
 from app.schemas import Message
 from camtrack.defaults import scene_defaults, scene_scale
 from camtrack.specs import param_specs
@@ -36,6 +36,11 @@ __all__ = ["forbidden_area", "router", "snap_points"]
 router = APIRouter(prefix="/api/scenes", tags=["scenes"])
 
 SceneId = Annotated[str, Path(pattern=SCENE_ID_PATTERN)]
+
+
+class SceneNotFound(NotFound):
+    def __init__(self, scene_id: str) -> None:
+        super().__init__(f"no scene with id {scene_id!r}")
 
 
 class SnapIn(BaseModel):

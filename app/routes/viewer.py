@@ -11,8 +11,7 @@ own). Writes need ``X-API-Key`` when the service has one.
   viewer's websocket URL (needed when the service has an API key).
 - ``POST /api/viewer/playback`` ``{t?, playing?, speed?}``: the session's playback.
 - ``POST /api/viewer/show`` ``{plan_id}``: show a stored plan in the session's viewer.
-- ``POST /api/viewer/clear`` ``{scene_id?}``: show no plan (the page's inputs have none),
-  on the given scene or the one shown.
+- ``POST /api/viewer/clear``: show no plan (the page's inputs have none).
 - ``POST /api/viewer/follow`` ``{target}``: watch ``"api"``, ``"latest"`` or another
   session (by the ``id`` of ``GET /api/viewer/sessions``); null stops.
 - ``GET /api/viewer/sessions``: what one can follow.
@@ -35,7 +34,6 @@ from fastapi.responses import FileResponse, StreamingResponse
 from pydantic import BaseModel, Field
 from starlette.concurrency import run_in_threadpool
 
-from app.catalog import SCENE_ID_PATTERN
 from app.deps import get_service, require_api_key
 from app.errors import ServiceFieldError
 from app.events import CLOSED, EventBus
@@ -61,10 +59,6 @@ class Playback(BaseModel):
 
 class Show(BaseModel):
     plan_id: str = Field(pattern=PLAN_ID_PATTERN)
-
-
-class Clear(BaseModel):
-    scene_id: str | None = Field(None, pattern=SCENE_ID_PATTERN, description="the scene to show, without a plan")
 
 
 class Follow(BaseModel):
@@ -127,14 +121,11 @@ async def viewer_show(body: Show, request: Request) -> dict:
     return await asyncio.wrap_future(v.submit_show(body.plan_id, session_key(request)))  # unknown: 404
 
 
-@router.post("/api/viewer/clear", dependencies=_WRITE, summary="Show no plan in the session's viewer",
-             description="Without a body the viewer keeps the scene it showed; with `{\"scene_id\": ...}` "
-                         "it shows that scene (the page's, chosen or uploaded, before its first plan).",
-             responses={404: {"model": Message, "description": "no such scene"}})
-async def viewer_clear(request: Request, body: Clear | None = None) -> dict:
+@router.post("/api/viewer/clear", dependencies=_WRITE, summary="Show no plan in the session's viewer")
+async def viewer_clear(request: Request) -> dict:
     v = _viewer(request)
     key = session_key(request)
-    await asyncio.wrap_future(v.clear(key, body.scene_id if body is not None else None))  # unknown scene: 404
+    await asyncio.wrap_future(v.clear(key))
     return v.state(key)
 
 

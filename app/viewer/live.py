@@ -32,7 +32,7 @@ from typing import Any, TypeVar
 
 import orjson
 
-from app.errors import PlanNotFound, SceneNotFound
+from app.errors import PlanNotFound
 from app.events import EventBus
 from app.service import PlanOptions, PlanService, StoredPlan
 from app.viewer.auth import ViewerTokens, connection_of, disconnect
@@ -264,15 +264,8 @@ class Viewer:
         self._sync_playback(ch)
         self._publish_state(ch.key, reason)
 
-    def clear(self, key: str, scene_id: str | None = None) -> Future:
-        """Channel ``key`` shows no plan (its inputs have no plan: the page says why): the
-        scene it showed, or the catalogue scene ``scene_id`` (the page's, just chosen or
-        uploaded; :class:`SceneNotFound`, a 404, for an unknown one, raised here)."""
-        scene = None
-        if scene_id is not None:
-            scene = self.service.catalog.get(scene_id)
-            if scene is None:
-                raise SceneNotFound(scene_id)
+    def clear(self, key: str) -> Future:
+        """Channel ``key`` shows no plan (its inputs have no plan: the page says why)."""
 
         def run() -> None:
             ch = self.channels.get(key)
@@ -280,11 +273,7 @@ class Viewer:
                 return
             with ch.clock.lock:
                 old = ch.shown
-                if scene is None:
-                    ch.shown = shown = Shown(None, old.scene_id, old.scene_key, None, old.scene, None, "cleared")
-                else:
-                    ch.shown = shown = Shown(None, scene_id, f"id:{scene_id}:{scene.sha256}", None, scene, None,
-                                             "cleared")
+                ch.shown = shown = Shown(None, old.scene_id, old.scene_key, None, old.scene, None, "cleared")
                 ch.clock.load(0.0, 0.0, 0, keep_time=False)
             self._draw_views(self._views_of(key), shown, 0.0)
             self._publish_state(key, "cleared")
