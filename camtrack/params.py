@@ -13,7 +13,13 @@ from typing import Any
 
 from camtrack.errors import ParamsError
 
-__all__ = ["Params", "ParamsError", "Weights"]
+__all__ = ["MAX_WEIGHT", "Params", "ParamsError", "Weights"]
+
+
+#: The largest weight: a plan's cost (weights times squared angles, distances and movements,
+#: summed over up to 100,000 steps) stays a finite double; scaling every weight by one factor
+#: does not change a plan, so no tour needs more (1e300 made the cost infinite).
+MAX_WEIGHT = 1e9
 
 
 @dataclass(frozen=True)
@@ -30,18 +36,23 @@ class Weights:
     movement: float = 0.0
 
     @classmethod
-    def from_dict(cls, d: Any, *, where: str = "weights") -> Weights:
-        """Read ``{"time": .., "direction": .., ...}`` (omitted fields keep their defaults)."""
+    def from_dict(cls, d: Any, *, where: str = "weights", bounded: bool = True) -> Weights:
+        """Read ``{"time": .., "direction": .., ...}`` (omitted fields keep their defaults);
+        ``bounded=False`` (a plan document read back) skips :data:`MAX_WEIGHT`, which plans
+        written before it existed may pass."""
         w = _from_dict(cls, d, where)
-        w.check(where=where)
+        w.check(where=where, bounded=bounded)
         return w
 
-    def check(self, *, where: str = "weights") -> None:
-        """Raise :class:`ParamsError` for a negative weight."""
+    def check(self, *, where: str = "weights", bounded: bool = True) -> None:
+        """Raise :class:`ParamsError` for a weight below 0 or (``bounded``) above :data:`MAX_WEIGHT`."""
         for f in fields(self):
             v = getattr(self, f.name)
             if v < 0:
                 raise ParamsError(f"{where}.{f.name}", f"must be >= 0, got {v}")
+            if bounded and not v <= MAX_WEIGHT:
+                raise ParamsError(f"{where}.{f.name}", f"must be <= {MAX_WEIGHT:g}, got {v:g}: only the weights' "
+                                                       "ratios matter, so divide them all by the same number")
 
     def to_dict(self) -> dict[str, float]:
         return asdict(self)

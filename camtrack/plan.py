@@ -159,7 +159,7 @@ class Plan:
             raise PlanError("status", f"must be one of {', '.join(STATUSES)}, got {status!r}")
         params_doc = dict(doc.get("params") or {})
         params = Params.from_dict(params_doc)
-        weights = Weights.from_dict(doc.get("weights"))
+        weights = Weights.from_dict(doc.get("weights"), bounded=False)
         samples = doc.get("samples")
         if not isinstance(samples, list):
             raise PlanError("samples", "must be a list")

@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT))
 from camtrack.documents import (PARAM_FIELDS, STATS_FIELDS, WEIGHT_FIELDS, CameraState,  # noqa: E402
                                 ParamsOverrides, PlanStatsDocument, Sample, TargetState, WeightsOverrides,
                                 json_schemas)
-from camtrack.params import Params, Weights  # noqa: E402
+from camtrack.params import MAX_WEIGHT, Params, Weights  # noqa: E402
 from camtrack.plan import CSV_COLUMNS, PlanStats  # noqa: E402
 
 SCHEMA_DIR = ROOT / "docs" / "schemas"
@@ -104,7 +104,7 @@ def weights_table() -> str:
     props = WeightsOverrides.model_json_schema()["properties"]
     rows = ["| field | type | default | allowed | meaning |", "| --- | --- | --- | --- | --- |"]
     for f in fields(Weights):
-        rows.append(f"| `{f.name}` | {_type(props[f.name])} | {_code(f.default)} | >= 0 "
+        rows.append(f"| `{f.name}` | {_type(props[f.name])} | {_code(f.default)} | [0, {_num(MAX_WEIGHT)}] "
                     f"| {_cell(WEIGHT_FIELDS[f.name])} |")
     return "\n".join(rows)
 

@@ -274,3 +274,32 @@ def test_docs_and_redoc_are_served_offline(client):
     js = client.get("/docs-assets/swagger-ui-bundle.js")
     assert js.status_code == 200 and len(js.content) > 500_000
     assert client.get("/docs-assets/redoc.standalone.js").status_code == 200
+
+
+def test_weights_past_the_largest_are_422_and_the_largest_plans_a_finite_cost(client):
+    """1e300 made the cost infinite (answered as a null cost, against the schema: found by the
+    stateful fuzzer); weights are bounded by MAX_WEIGHT, which still plans, at a finite cost."""
+    from camtrack.params import MAX_WEIGHT
+
+    for where in ("direction", "time"):
+        r = client.post("/api/plans", json={"scene_id": "paper-fig3", "weights": {where: 1.7e308}})
+        assert r.status_code == 422, r.text
+        assert r.json()["detail"][0]["loc"][-2:] == ["weights", where], r.text
+    pid = client.post("/api/plans", json={"scene_id": "paper-fig3"}).json()["id"]
+    r = client.post(f"/api/plans/{pid}/replan", json={"from_t": 5.0, "weights": {"movement": 1e300}})
+    assert r.status_code == 422 and "movement" in r.text, r.text
+    big = {"time": MAX_WEIGHT, "direction": MAX_WEIGHT, "distance": MAX_WEIGHT, "movement": MAX_WEIGHT}
+    r = client.post("/api/plans", json={"scene_id": "paper-fig3", "weights": big})
+    assert r.status_code == 201, r.text
+    cost = r.json()["stats"]["cost"]
+    assert isinstance(cost, float) and 0 < cost < 1e300
+
+
+def test_a_plan_written_with_a_weight_past_the_largest_still_reads():
+    """Plans written before MAX_WEIGHT existed are read back (the bound is the request's)."""
+    import camtrack
+    from camtrack.plan import Plan
+
+    doc = camtrack.plan_tour(camtrack.bundled_scene("paper-fig3")).to_dict()
+    doc["weights"]["distance"] = 5e12
+    assert Plan.from_dict(doc).weights.distance == 5e12
