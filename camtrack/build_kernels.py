@@ -19,7 +19,6 @@ import importlib
 import json
 import os
 import pkgutil
-import shutil
 import sys
 import tempfile
 import time
@@ -107,6 +106,14 @@ def _compile(entries: list, out_dir: Path) -> Path:
     return built[0]
 
 
+def _write_whole(target: Path, data: bytes) -> None:
+    """Write ``target`` through a part file of this process: a reader, or a build racing this
+    one, sees the old file or the new one whole."""
+    part = target.with_name(f".{target.name}.{os.getpid()}.part")
+    part.write_bytes(data)
+    os.replace(part, target)
+
+
 def build(verbose: bool = True) -> dict:
     """Record, compile and install the module; returns the manifest."""
     os.environ["CAMTRACK_KERNELS"] = "jit"
@@ -134,14 +141,10 @@ def build(verbose: bool = True) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         built = _compile(entries, Path(tmp))
         target = backend.HERE / built.name
-        part = target.with_name(f".{target.name}.{os.getpid()}.part")  # builds racing each other: one wins whole
-        shutil.copyfile(built, part)
-        os.replace(part, target)
+        _write_whole(target, built.read_bytes())
     manifest = {"digest": backend.source_digest(), "numba": backend.numba_version(), "file": target.name,
                 "size": target.stat().st_size, "exports": exports, "jit_only": skipped}
-    tmp_manifest = backend.MANIFEST.with_name(f".{backend.MANIFEST.name}.{os.getpid()}.part")
-    tmp_manifest.write_text(json.dumps(manifest, indent=1, sort_keys=True))
-    os.replace(tmp_manifest, backend.MANIFEST)
+    _write_whole(backend.MANIFEST, json.dumps(manifest, indent=1, sort_keys=True).encode())
     if verbose:
         print(f"compiled {len(entries)} signatures of {len(exports)} kernels into {target.name} "
               f"({target.stat().st_size / 1e6:.1f} MB; recorded in {t1 - t0:.1f} s, compiled in "

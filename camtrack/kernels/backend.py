@@ -4,7 +4,7 @@ The kernel modules decorate their functions with :func:`kernel` instead of ``num
 Importing them does not import numba: a :class:`Kernel` decides what runs at its first call.
 
 - **Ahead of time** (``compiled``). ``python -m camtrack.build_kernels`` (run by ``make``)
-  compiles every kernel Python calls, with the argument types a warm-up plan gave it, into one
+  compiles every signature the JIT compiled while planning warm-up tours into one
   extension module beside these sources (numba's ``pycc``; numba is not needed to load it).
   Its manifest names, for each exported function, the argument types it was compiled for,
   and the digest of the kernel sources, numba's version and the CPU it was built on. A
@@ -60,7 +60,7 @@ MANIFEST = HERE / f"{MODULE_NAME}.json"
 
 _REGISTRY: list[Kernel] = []
 _LOCK = threading.RLock()
-_STATE: dict[str, Any] = {"jit": False, "patched": 0, "compiled": None, "status": None}
+_STATE: dict[str, Any] = {"patched": 0, "compiled": None, "status": None}
 #: Kernels that fell back to the JIT while a compiled module was loaded: name -> reason.
 _FALLBACKS: dict[str, str] = {}
 
@@ -132,7 +132,6 @@ def use_jit() -> None:
     with _LOCK:
         import numba
 
-        _STATE["jit"] = True
         for k in _REGISTRY:
             if k.dispatcher is None:
                 k.dispatcher = numba.njit(**k.options)(k.py_func)
@@ -193,18 +192,8 @@ def compiled_status() -> tuple[bool, str]:
     """Whether this process can use the compiled module, and why (or why not)."""
     with _LOCK:
         if _STATE["status"] is None:
-            _STATE["status"] = _load_compiled()
+            _STATE["status"] = (False, "CAMTRACK_KERNELS=jit") if _mode() == "jit" else _open_manifest()
         return _STATE["status"]
-
-
-def _load_compiled() -> tuple[bool, str]:
-    mode = _mode()
-    if mode == "jit":
-        return False, "CAMTRACK_KERNELS=jit"
-    ok, why = _open_manifest()
-    if not ok and mode == "compiled":
-        raise RuntimeError(f"CAMTRACK_KERNELS=compiled but {why}: run `python -m camtrack.build_kernels`")
-    return ok, why
 
 
 def _open_manifest() -> tuple[bool, str]:
@@ -228,8 +217,10 @@ def _open_manifest() -> tuple[bool, str]:
 
 
 def _compiled_variants(key: str) -> list[tuple[Callable, Callable]]:
-    ok, _ = compiled_status()
+    ok, why = compiled_status()
     if not ok:
+        if _mode() == "compiled":
+            raise RuntimeError(f"CAMTRACK_KERNELS=compiled but {why}: run `python -m camtrack.build_kernels`")
         return []
     module, exports = _STATE["compiled"]
     variants = []
@@ -246,21 +237,12 @@ def _compiled_variants(key: str) -> list[tuple[Callable, Callable]]:
 def _checked(k: Kernel, variants: list[tuple[Callable, Callable]]) -> Callable:
     """A call that goes to the compiled variant whose argument types match exactly, else
     to the JIT (noted in :func:`fallbacks`)."""
-    if len(variants) == 1:
-        (fn, check), = variants
-
-        def call(*args):
-            if check(args):
-                return fn(*args)
-            return _fallback(k, args)
-        return call
-
-    def call_any(*args):
+    def call(*args):
         for fn, check in variants:
             if check(args):
                 return fn(*args)
         return _fallback(k, args)
-    return call_any
+    return call
 
 
 def _fallback(k: Kernel, args: tuple):
@@ -280,22 +262,13 @@ def _describe(a: Any) -> str:
 
 # ---------------------------------------------------------------------- argument checks
 def _checker(spec: list) -> Callable[[tuple], bool] | None:
-    """``check(args) -> bool`` for a manifest's argument specs (see ``build.type_spec``),
-    or None if a spec names a class this process cannot import."""
+    """``check(args) -> bool`` for a manifest's argument specs (see
+    :func:`camtrack.build_kernels.type_spec`): the arguments are checked as one tuple; None
+    if a spec names a class this process cannot import."""
     try:
-        checks = [_check_one(s) for s in spec]
+        return _check_one(["tuple", spec])
     except (ImportError, AttributeError):
         return None
-    n = len(checks)
-
-    def check(args: tuple) -> bool:
-        if len(args) != n:
-            return False
-        for c, a in zip(checks, args):
-            if not c(a):
-                return False
-        return True
-    return check
 
 
 _SCALARS = {"int64": (int, np.int64), "float64": (float, np.float64), "bool": (bool, np.bool_)}
