@@ -84,6 +84,8 @@ def _summary(plan, units: str = "units") -> str:
             f"{s.max_camera_speed:.2f} {units}/s; planned in {s.planning_ms:.1f} ms (guide {s.guide_ms:.1f}, "
             f"tracking {s.tracking_ms:.1f}, post {s.postprocess_ms:.1f}); {s.expanded} expanded, "
             f"{s.generated} generated")
+    for f in plan.fitted:
+        line += f"\n  fitted: {f['message']}"
     if plan.failure is not None:
         line += f"\n  {plan.failure.message}"
         sug = plan.failure.suggestion

@@ -420,6 +420,18 @@ class FailureDocument(_Open):
         "it); omitted when none was searched for or found.", None)
 
 
+class FittedDocument(_Open):
+    """A parameter the request left to the defaults, fitted to its tour because the default
+    could not follow it (only ``l_min`` and ``phi_range_deg``)."""
+
+    param: StrictStr = doc_field("The parameter fitted (a params field).")
+    default: Number = doc_field("The scene's default, with which the tour is infeasible.",
+                                unit="the parameter's unit, named by `unit`")
+    value: Number = doc_field("The value planned with (also in `params`).", unit="the parameter's unit, named by `unit`")
+    unit: StrictStr | None = doc_field("The values' unit (scene units or deg).", None)
+    message: StrictStr = doc_field("A sentence for people: what changed and why.")
+
+
 class ReplannedFrom(_Open):
     """Written by the service on a plan made by replanning another."""
 
@@ -444,6 +456,9 @@ class PlanDocument(_Open):
     stats: PlanStatsDocument = doc_field("Figures of the planning run.")  # type: ignore[valid-type]
     failure: FailureDocument | None = doc_field("null for an ok plan; otherwise where and why.")
     replanned_from: ReplannedFrom | None = doc_field("Only on plans the service made by replanning.", None)
+    fitted: list[FittedDocument] | None = doc_field(
+        "Only on plans whose request left a parameter to the defaults that could not follow the tour: what was "
+        "fitted (the nearest value that plans, verified), from what, and why.", None)
 
 
 # -- JSON Schemas --------------------------------------------------------------------

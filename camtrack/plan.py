@@ -82,6 +82,9 @@ class Plan:
     interpolation : {"linear"}
         How the tour moves between samples: ``"linear"``, guide and camera positions
         linear in time, headings along the shorter arc.
+    fitted : tuple of dict
+        The defaulted parameters fitted to the tour (:meth:`camtrack.PlanRequest.run`), each
+        ``{"param", "default", "value", "unit", "message"}``; empty when none was.
     """
 
     status: str
@@ -97,6 +100,7 @@ class Plan:
     stats: PlanStats
     failure: SearchFailure | None = None
     interpolation: str = "linear"
+    fitted: tuple[dict[str, Any], ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -123,7 +127,7 @@ class Plan:
              "camera": {"x": c[0], "y": c[1], "heading": c[2], "phi": c[3], "l": c[4], "view_angle": c[5]}}
             for k, (g, c) in enumerate(zip(tg, cm))
         ]
-        return {
+        doc = {
             "schema": PLAN_SCHEMA,
             "status": self.status,
             "planner": self.planner,
@@ -136,6 +140,9 @@ class Plan:
             "stats": self.stats.to_dict(),
             "failure": None if self.failure is None else self.failure.to_dict(),
         }
+        if self.fitted:
+            doc["fitted"] = [dict(f) for f in self.fitted]
+        return doc
 
     def to_csv(self) -> str:
         """One row per sample: t, target x/y/theta, camera x/y/heading/phi/l/view_angle."""
@@ -191,7 +198,27 @@ class Plan:
         if interpolation not in INTERPOLATIONS:
             raise PlanError("interpolation", f"must be one of {', '.join(INTERPOLATIONS)}, got {interpolation!r}")
         return cls(status, str(doc.get("planner", "bfp")), str(sc.get("name", "")), str(sc.get("sha256", "")),
-                   wps, weights, params, t, target, camera, stats, failure, interpolation)
+                   wps, weights, params, t, target, camera, stats, failure, interpolation,
+                   _fitted(doc.get("fitted")))
+
+
+def _fitted(value: Any) -> tuple[dict[str, Any], ...]:
+    """A plan document's ``fitted`` list (absent: none), each entry checked."""
+    if value is None:
+        return ()
+    if not isinstance(value, list):
+        raise PlanError("fitted", "must be a list")
+    out = []
+    for k, f in enumerate(value):
+        try:
+            unit = f.get("unit")
+            if not (isinstance(f["param"], str) and isinstance(f["message"], str) and (unit is None or isinstance(unit, str))):
+                raise ValueError("param and message must be strings, unit a string or null")
+            out.append({"param": f["param"], "default": _num(f["default"]), "value": _num(f["value"]), "unit": unit,
+                        "message": f["message"]})
+        except (AttributeError, KeyError, TypeError, ValueError) as e:
+            raise PlanError(f"fitted[{k}]", f"malformed entry ({e})") from None
+    return tuple(out)
 
 
 def _num(v: Any) -> float:

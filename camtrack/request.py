@@ -18,10 +18,15 @@ from camtrack.plan import Plan
 from camtrack.planner import DEFAULT_PLANNER, PLANNERS, plan_tour
 from camtrack.scene import Scene, SceneError
 from camtrack.scene.waypoints import check_waypoints, parse_waypoints
-from camtrack.suggest import BUDGET_S, suggest_fix, tried
+from camtrack.suggest import BUDGET_S, SUGGESTED, suggest_fix, tried
 from camtrack.termination import Termination
 
-__all__ = ["PlanRequest", "RequestError"]
+__all__ = ["FITTED", "PlanRequest", "RequestError"]
+
+#: The parameters a request leaves to the defaults that are fitted to its tour when the
+#: defaults cannot follow it: the view's preferences (how near the camera may come, how far
+#: round the guide it may go), never the camera's own size, speed, lens or must-see width.
+FITTED = ("l_min", "phi_range_deg")
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,6 +46,9 @@ class PlanRequest:
     planner : {"beam", "bfp", "optimal"}
     start : (phi, l) or None
         Radians and units.
+    given : frozenset of str
+        The ``params`` fields the request states; the others are the scene's defaults, and
+        those of :data:`FITTED` may be fitted to the tour (:meth:`run`).
     """
 
     scene: Scene
@@ -50,6 +58,7 @@ class PlanRequest:
     params: Params
     planner: str
     start: tuple[float, float] | None
+    given: frozenset[str] = frozenset()
 
     @classmethod
     def from_dict(cls, doc: Any, *, scene_lookup: Callable[[str], Scene | None]) -> PlanRequest:
@@ -115,23 +124,40 @@ class PlanRequest:
             if not (params.l_min <= lval <= params.l_max):
                 raise RequestError("start.l", f"{lval} is outside [{params.l_min}, {params.l_max}]")
             start = (math.radians(phi_deg), float(lval))
-        return cls(scene, sid, wps, weights, params, planner, start)
+        return cls(scene, sid, wps, weights, params, planner, start, frozenset(doc.get("params") or ()))
 
     def run(self, *, deadline: float | Termination | None = None, progress: Callable[[float], None] | None = None,
             limits: SizeLimits | None = None, suggest: bool = True) -> Plan:
         """Plan this request (see :func:`camtrack.plan_tour`; ``limits`` caps the search).
 
-        An infeasible plan's failure carries a verified suggestion when ``suggest`` and one
-        is found within its budget (:func:`camtrack.suggest.suggest_fix`, which also keeps
-        to ``deadline``).
+        When the tour is infeasible, and ``suggest``:
+
+        - a parameter of :data:`FITTED` the request left to the defaults is **fitted**: the
+          nearest value with which the tour plans (:func:`camtrack.suggest.suggest_fix` over
+          those parameters) is planned, and that plan is the answer, its ``fitted`` saying
+          what changed from the default and why;
+        - otherwise the failure carries a verified suggestion when one is found within its
+          budget (over every parameter of :data:`camtrack.suggest.SUGGESTED`).
+
+        Both searches keep to ``deadline``.
         """
-        plan = plan_tour(self.scene, waypoints=self.waypoints, weights=self.weights, params=self.params,
-                         planner=self.planner, start=self.start, deadline=deadline, progress=progress, limits=limits)
+        plan = self._plan(self.params, deadline, progress, limits)
         if not suggest or plan.status != "infeasible" or plan.failure is None:
             return plan
+        stop = Termination.of(deadline)
         report: dict = {}
-        fix = suggest_fix(self.scene, waypoints=self.waypoints, weights=self.weights, params=self.params,
-                          planner=self.planner, start=self.start, termination=Termination.of(deadline), report=report)
+        names = SUGGESTED
+        fittable = tuple(n for n in FITTED if n not in self.given)
+        if fittable:
+            fix = self._fix(stop, report, fittable)
+            if fix is not None:
+                fitted = self._fitted(plan, fix, stop, progress, limits)
+                if fitted is not None:
+                    return fitted
+            elif report.get("exhausted"):  # no fitted value plans: only the others may help
+                names = tuple(n for n in SUGGESTED if n not in fittable)
+            report = {}
+        fix = self._fix(stop, report, names)
         if fix is None:
             if report.get("exhausted"):  # every candidate planned and failed
                 note = f"{plan.failure.message}; {tried(self.params, self.scene.units)}"
@@ -140,3 +166,28 @@ class PlanRequest:
                         f"the suggestion's {BUDGET_S:g} s")
             return dc_replace(plan, failure=dc_replace(plan.failure, message=note))
         return dc_replace(plan, failure=dc_replace(plan.failure, suggestion=fix))
+
+    def _plan(self, params: Params, deadline: float | Termination | None, progress: Callable[[float], None] | None,
+              limits: SizeLimits | None) -> Plan:
+        return plan_tour(self.scene, waypoints=self.waypoints, weights=self.weights, params=params,
+                         planner=self.planner, start=self.start, deadline=deadline, progress=progress, limits=limits)
+
+    def _fix(self, stop: Termination, report: dict, names: tuple[str, ...]) -> dict | None:
+        return suggest_fix(self.scene, waypoints=self.waypoints, weights=self.weights, params=self.params,
+                           planner=self.planner, start=self.start, termination=stop, report=report, names=names)
+
+    def _fitted(self, failed: Plan, fix: dict, stop: Termination, progress: Callable[[float], None] | None,
+                limits: SizeLimits | None) -> Plan | None:
+        """The plan with ``fix`` applied to a defaulted parameter, recorded in its ``fitted``;
+        None when it does not plan ok (the deadline)."""
+        name, value = fix["param"], float(fix["value"])
+        default = float(getattr(self.params, name))
+        plan = self._plan(dc_replace(self.params, **{name: value}), stop, progress, limits)
+        if not plan.ok:
+            return None
+        unit = f" {fix['unit']}" if fix.get("unit") else ""
+        why = failed.failure.message if failed.failure is not None else "the tour is infeasible"
+        note = {"param": name, "default": default, "value": value, "unit": fix.get("unit"),
+                "message": f"{name} fitted to {value:g}{unit}: with the default {default:g}{unit}, {why}; give {name} "
+                           f"to keep a value of your own"}
+        return dc_replace(plan, fitted=(note,))

@@ -144,7 +144,7 @@ def _refine(trial: _Trial, name: str, bad: float, good: float, far: float) -> fl
 def suggest_fix(scene: Scene, *, waypoints: np.ndarray | None = None, weights: Weights | None = None,
                 params: Params, planner: str = "bfp", start: tuple[float, float] | None = None,
                 budget_s: float = BUDGET_S, termination: Termination | None = None,
-                report: dict[str, Any] | None = None) -> dict[str, Any] | None:
+                report: dict[str, Any] | None = None, names: tuple[str, ...] = SUGGESTED) -> dict[str, Any] | None:
     """The nearest change to one parameter with which the tour plans ok.
 
     Parameters
@@ -165,6 +165,8 @@ def suggest_fix(scene: Scene, *, waypoints: np.ndarray | None = None, weights: W
     report : dict, optional
         Set to ``{"exhausted": True}`` when every candidate was planned and none fixed the
         tour (``False`` when the budget or the caller stopped the search first).
+    names : tuple of str
+        The parameters that may change (a part of :data:`SUGGESTED`, tried in its order).
 
     Returns
     -------
@@ -172,6 +174,9 @@ def suggest_fix(scene: Scene, *, waypoints: np.ndarray | None = None, weights: W
         ``{"param", "value", "unit", "message"}`` (a verified fix), or None when none was
         found within the budget.
     """
+    unknown = set(names) - set(SUGGESTED)
+    if unknown:
+        raise ValueError(f"cannot suggest {', '.join(sorted(unknown))}; only {', '.join(SUGGESTED)}")
     weights = weights or Weights()
     deadline = time.monotonic() + budget_s
     if termination is not None and termination.deadline is not None:
@@ -181,7 +186,7 @@ def suggest_fix(scene: Scene, *, waypoints: np.ndarray | None = None, weights: W
     last_bad = {name: float(getattr(params, name)) for name in SUGGESTED}
     done: set[str] = set()
     for level in LEVELS:
-        for name in SUGGESTED:
+        for name in (n for n in SUGGESTED if n in names):
             start, far = float(getattr(params, name)), _extreme(params, name)
             if name in done or math.isclose(start, far):
                 continue

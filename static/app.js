@@ -59,7 +59,9 @@ function planSummary(plan, roundTripMs) {
   if (plan.status !== "ok" && plan.failure) return { text: `${head} — ${plan.failure.message}`, kind: "bad" };
   const rf = plan.replanned_from;
   const note = rf ? ` · replanned from t = ${fmt(rf.from_t)} s of plan ${rf.plan_id}` : "";
-  return { text: head + rt + note, kind: "" };
+  const fitted = (plan.fitted || []).map((f) => { const u = f.unit ? " " + f.unit : "";
+    return ` · ${f.param} fitted to ${fmt(f.value)}${u} (the default ${fmt(f.default)}${u} cannot follow this tour)`; }).join("");
+  return { text: head + rt + note + fitted, kind: fitted ? "warn" : "" };
 }
 
 // ---------------------------------------------------------------- the inputs
@@ -168,6 +170,10 @@ function clearPlan(reason, kind = "warn", { offline = false } = {}) {
 }
 
 function showPlan(plan, { roundTripMs = null, changeAt = null, key = null } = {}) {
+  if (!S.follow && plan.fitted?.length) { // the sliders show what was planned: the same request now
+    params.apply(Object.fromEntries(plan.fitted.map((f) => [f.param, f.value])));
+    key = inputKey();
+  }
   S.plan = plan; S.planId = plan.id; S.planKey = key; S.offline = false;
   map.setPlan(plan);
   const n = plan.samples.length;

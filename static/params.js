@@ -14,8 +14,9 @@ const LABELS = {
 };
 const GROUPS = [["camera", "Camera"], ["view", "View"], ["guide", "Guide"], ["search", "Search"]];
 const ORDERED = ["l_min", "l0", "l_max"];
-// sent only when changed from the scene's default (the service caps it)
-const SEND_IF_CHANGED = new Set(["max_steps"]);
+// sent only when changed from the scene's default: the service caps max_steps, and fits l_min
+// and phi_range_deg to a tour their defaults cannot follow (the plan's `fitted`)
+const SEND_IF_CHANGED = new Set(["max_steps", "l_min", "phi_range_deg"]);
 
 const label = (k) => LABELS[k] || k.replace(/_deg$/, "").replace(/_/g, " ").replace(/^./, (c) => c.toUpperCase());
 

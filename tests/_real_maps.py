@@ -19,12 +19,13 @@ from camtrack.scene.loaders import load_scene
 
 DATA = Path(__file__).resolve().parent / "data"
 
-#: name -> (map file, .scen file or None, the answer with no parameters). ``infeasible``
-#: marks a tour a camera with the scene's defaults genuinely cannot follow (the failure
-#: then carries a suggestion that works).
+#: name -> (map file, .scen file or None, the answer with no parameters). ``fitted`` marks
+#: a tour the scene's defaults cannot follow that plans ok with a defaulted view preference
+#: fitted to it (the plan's ``fitted`` says which); ``infeasible`` one that no fitting saves
+#: (the failure then carries a suggestion that works, or says that no single change does).
 MAPS: dict[str, tuple[str, str | None, str]] = {
     "ros/turtlebot3": ("ros_maps/turtlebot3/map.yaml", None, "ok"),
-    "ros/lse_arena": ("ros_maps/lse_arena/lse_arena.yaml", None, "infeasible"),
+    "ros/lse_arena": ("ros_maps/lse_arena/lse_arena.yaml", None, "fitted"),
     "ros/aws_small_house": ("ros_maps/aws_small_house/map.yaml", None, "ok"),
     "ros/aws_small_warehouse": ("ros_maps/aws_small_warehouse/map.yaml", None, "ok"),
     "ros/aws_bookstore": ("ros_maps/aws_bookstore/map.yaml", None, "ok"),

@@ -226,3 +226,30 @@ def test_a_map_with_unknown_cells_opens_on_what_is_known(browser, server: LiveSe
     assert page.evaluate(box) == [x, y, w, h]
     assert not [e for e in console.errors if "/api/scenes" not in e], console.errors
     page.close()
+
+
+def test_a_small_room_plans_with_its_default_fitted_and_the_page_says_so(browser, server: LiveServer) -> None:
+    """The LSE arena (a 4 x 3 m ROS map) with a tour from corner to corner: the default l_min
+    (1 m) cannot follow it; the page leaves l_min to the service, which fits it, and the
+    page shows the plan ok, the fitted value on its slider and in the status."""
+    page, console = open_page(browser, server)
+    ros = Path(__file__).parent / "data" / "ros_maps" / "lse_arena"
+    page.set_input_files("#upload", [str(ros / "lse_arena.yaml"), str(ros / "lse_arena.pgm")])
+    page.wait_for_function("window.__camtrack.scene && window.__camtrack.scene.bounds[2] === 4", timeout=T)
+    page.wait_for_function("window.__camtrack_map.waypoints.length === 0", timeout=T)
+    for x, y in [(0.65, 2.34), (3.35, 0.65)]:
+        sx, sy = page.evaluate(f"window.__camtrack_map.toScreen({x}, {y})")
+        page.mouse.click(sx, sy)
+    page.wait_for_function("window.__camtrack.plan && window.__camtrack.plan.waypoints.length === 2 "
+                           "&& !window.__camtrack.pending", timeout=T)
+    plan = page.evaluate("window.__camtrack.plan")
+    assert plan["status"] == "ok" and [f["param"] for f in plan["fitted"]] == ["l_min"], plan.get("failure")
+    value = plan["fitted"][0]["value"]
+    assert plan["params"]["l_min"] == value < 1.0
+    assert float(page.input_value("#n-l_min")) == pytest.approx(value)
+    text = page.text_content("#status")
+    assert "ok" in text and "l_min fitted to" in text and "cannot follow this tour" in text
+    assert page.is_hidden("#apply-fix")
+    screenshot(page, "page-fitted.png")
+    assert not [e for e in console.errors if "/api/scenes" not in e], console.errors
+    page.close()

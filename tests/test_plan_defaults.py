@@ -35,6 +35,11 @@ CORRIDOR = {"name": "corridor", "units": "m", "bounds": [0, 0, 30, 10],
                           {"id": "south", "polygon": [[0, 0], [30, 0], [30, 4], [0, 4]]}],
             "tour": {"waypoints": [[2, 5], [28, 5]]}}
 
+#: A 3 x 2 m room: a camera 1 m (the default l_min) from a guide starting 0.6 m from its west
+#: wall, heading east, would stand outside the room in every direction of the range.
+ROOM = {"name": "small room", "units": "m", "bounds": [0, 0, 3, 2], "obstacles": [],
+        "tour": {"waypoints": [[0.6, 1.0], [2.4, 1.0]]}}
+
 
 def _req(doc, **kw) -> PlanRequest:
     return PlanRequest.from_dict({"scene": doc, **kw}, scene_lookup=lambda s: None)
@@ -102,6 +107,48 @@ def test_an_infeasible_tour_carries_a_suggestion_that_plans_ok():
     assert camtrack.Plan.from_dict(doc).failure.suggestion == sug
     del doc["failure"]["suggestion"]
     assert camtrack.Plan.from_dict(doc).failure.suggestion is None
+
+
+def test_a_default_that_cannot_follow_the_tour_is_fitted_and_the_plan_says_so():
+    req = _req(ROOM)
+    plan = req.run()
+    assert plan.status == "ok" and [f["param"] for f in plan.fitted] == ["l_min"]
+    f = plan.fitted[0]
+    assert f["default"] == req.params.l_min == 1.0 and plan.params.l_min == f["value"] < 1.0
+    assert f["unit"] == "m" and f["message"].startswith(f"l_min fitted to {f['value']:g} m: with the default 1 m, ")
+    sc = Scene.from_dict(ROOM)
+    assert camtrack.plan_tour(sc, params=req.params).status == "infeasible"  # the default truly cannot
+    assert validate_plan(sc, plan).ok
+    doc = plan.to_dict()  # round-trips; a plan without it (every plan before) reads as none fitted
+    assert camtrack.Plan.from_dict(doc).fitted == plan.fitted
+    del doc["fitted"]
+    assert camtrack.Plan.from_dict(doc).fitted == ()
+    assert "fitted" not in camtrack.plan_tour(sc, params=req.params).to_dict()
+    doc["fitted"] = [{"param": "l_min", "value": "0.6"}]
+    with pytest.raises(camtrack.PlanError, match=r"fitted\[0\]"):
+        camtrack.Plan.from_dict(doc)
+
+
+def test_a_value_the_request_states_is_never_fitted():
+    plan = _req(ROOM, params={"l_min": 1.0, "phi_range_deg": 220}).run()
+    assert plan.status == "infeasible" and plan.fitted == ()
+    assert plan.failure.suggestion["param"] == "l_min"  # the same help, as a suggestion
+    only_lmin = _req(ROOM, params={"l_min": 1.0})  # the direction range is left to the default: tried, no help
+    assert only_lmin.run().failure.suggestion == plan.failure.suggestion
+    sc = Scene.from_dict(ROOM)
+    assert camtrack.plan_tour(sc, params=replace(only_lmin.params, phi_range_deg=360.0)).status == "infeasible"
+
+
+def test_cli_and_api_say_what_was_fitted(tmp_path, capsys, client):
+    rc = main(["plan", _write(tmp_path, ROOM), "--out", str(tmp_path / "p.json")])
+    err = capsys.readouterr().err
+    assert rc == 0 and "\n  fitted: l_min fitted to " in err
+    assert json.loads((tmp_path / "p.json").read_text())["fitted"][0]["param"] == "l_min"
+    r = client.post("/api/plans", json={"scene": ROOM})
+    assert r.status_code == 201, r.text
+    body = r.json()
+    assert body["status"] == "ok" and body["fitted"][0]["param"] == "l_min"
+    assert client.get(f"/api/plans/{body['id']}").json()["fitted"] == body["fitted"]
 
 
 def test_library_plan_tour_searches_no_suggestion():

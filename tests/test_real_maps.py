@@ -1,8 +1,9 @@
 """Real layout maps plan with no parameters: every map in ``tests/data`` (ROS, MovingAI with
 ``.scen``, HouseExpo, GeoJSON, IMDF, the USC coverage benchmark) imports, and a tour across
 it plans ``ok`` with the scene's defaults and passes the validator; where a camera with the
-defaults genuinely cannot follow, the answer is ``infeasible`` with a suggestion that,
-applied, plans ``ok``.
+defaults cannot follow, a defaulted view preference is fitted to the tour (the plan says
+which, and the default really is infeasible), or, where none helps, the answer is
+``infeasible`` with a suggestion that, applied, plans ``ok``.
 
 The validator checks every instant between samples too (its default).
 """
@@ -31,10 +32,15 @@ def test_real_map_plans_with_no_parameters(name):
     req = _request(scene, wps)
     assert req.params == scene_defaults(scene)  # nothing given: the scene's defaults, not the paper's
     plan = req.run()
-    assert plan.status == expected, (name, plan.failure and plan.failure.message)
+    assert plan.status == ("ok" if expected == "fitted" else expected), (name, plan.failure and plan.failure.message)
+    assert bool(plan.fitted) == (expected == "fitted"), plan.fitted
     if plan.status == "ok":
         report = validate_plan(scene, plan)
         assert report.ok, report.summary()
+        for f in plan.fitted:  # the default was truly infeasible, and the fitted value is planned
+            assert getattr(plan.params, f["param"]) == f["value"] != f["default"] == getattr(req.params, f["param"])
+            assert plan_tour(scene, waypoints=wps, params=req.params).status == "infeasible"
+            assert f["param"] in f["message"] and f["unit"] in f["message"]
         return
     sug = plan.failure.suggestion
     if sug is None:  # no single change fixes it: the message says what was tried, and it is true

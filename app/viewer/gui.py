@@ -168,6 +168,11 @@ class ClientGui:
             if replanned_from:
                 note = (f"Replanned from t = {float(replanned_from.get('from_t') or 0):.1f} s of plan "
                         f"`{replanned_from.get('plan_id')}`.")
+            for f in plan.fitted:
+                unit = f" {f.get('unit')}" if f.get("unit") else ""
+                note = (note + "  \n" if note else "") + md_text(
+                    f"{f.get('param')} fitted to {f.get('value'):g}{unit} (the default {f.get('default'):g}{unit} "
+                    "cannot follow this tour).", 200)
             if reason.startswith("follow"):
                 note = (note + "  \n" if note else "") + "Watching another session (read only)."
             self.plan_note.content = note
