@@ -260,8 +260,11 @@ def ray_pass(tx, ty, bear, s, field, grid, thr, m_cover, m_axis, need, rin, ok, 
             f[m] = v
             if first_nc == M and v <= thr_clear:
                 first_nc = m
-            if first_deep == M and v < thr_deep:
+            if v < thr_deep:
+                # A cone whose axis reaches this sample is blocked without reading f; every
+                # other one is covered by samples m_cover <= m_axis + 1 <= m, all read.
                 first_deep = m
+                break
         # The raster's verdicts are monotone in the view distance: CLEAR on a prefix of the
         # column, BLOCKED on a suffix (a farther cone covers more samples and needs more
         # clearance, its axis is longer and its inscribed discs larger). Two bisections find
