@@ -187,14 +187,16 @@ def _verdict(f, first_nc, first_deep, m_cover, m_axis, need, rin):
         return _BLOCKED
     if first_nc > m_cover:
         return _CLEAR
+    # Samples before first_nc are above thr_clear >= need (and > rin): they pass both tests,
+    # so the loops start at first_nc.
     clear = True
-    for m in range(min(m_cover + 1, len(f))):  # need is -inf beyond the covering samples
+    for m in range(first_nc, min(m_cover + 1, len(f))):  # need is -inf beyond the covering samples
         if not f[m] > need[m]:
             clear = False
             break
     if clear:
         return _CLEAR
-    for m in range(min(m_axis + 1, len(f))):  # rin is -inf beyond the axis samples
+    for m in range(first_nc, min(m_axis + 1, len(f))):  # rin is -inf beyond the axis samples
         if f[m] < rin[m]:
             return _BLOCKED
     return _OPEN
