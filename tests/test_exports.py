@@ -180,3 +180,22 @@ def test_cli_export(tmp_path: Path, museum) -> None:
     bad = subprocess.run([sys.executable, "-m", "camtrack.cli", "export", str(plan_path), "--scene", "nowhere",
                           "--format", "csv"], capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert bad.returncode == 2 and "nowhere" in bad.stderr
+
+
+def test_the_overview_camera_sees_over_a_small_rooms_walls():
+    """The 3D viewer's and the HTML tour's opening view: in the LSE arena (4 x 3 m, walls of
+    2.5 m) its line of sight to the room's middle passes over the front wall; a large scene
+    keeps the view from 0.62 times its span."""
+    from camtrack.export.scene3d import obstacle_height, overview_camera
+    from camtrack.scene.loaders import load_scene
+
+    arena = load_scene(str(Path(__file__).parent / "data" / "ros_maps" / "lse_arena" / "lse_arena.yaml"))
+    (cx, cy, cz), (lx, ly, lz) = overview_camera(arena)
+    top = max(obstacle_height(o.kind, o.blocks, o.height)[1] for o in arena.obstacles)
+    ymin = arena.bounds[1]
+    assert cy < ymin < ly and lz == 0.0
+    z_at_front = cz * (ly - ymin) / (ly - cy)  # the sight line's height above the front edge
+    assert z_at_front > top, (z_at_front, top)
+    factory = camtrack.bundled_scene("factory")
+    (_, _, fz), _ = overview_camera(factory)
+    assert fz == pytest.approx(0.62 * max(factory.width, factory.height))

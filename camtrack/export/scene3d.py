@@ -148,11 +148,17 @@ def scene_scale(scene: Scene) -> float:
 
 
 def overview_camera(scene: Scene) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    """``(position, look_at)`` of a camera that sees the whole scene from above its front edge."""
+    """``(position, look_at)`` of a camera that sees the whole scene from above its front edge,
+    high enough that its line of sight to the scene's middle passes over the tallest obstacle
+    at the front edge, 1.6 times as high (a 4 x 3 m room's 2.5 m walls hid it at 0.62
+    times the span)."""
     xmin, ymin, xmax, ymax = scene.bounds
     cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
     span = max(xmax - xmin, ymax - ymin)
-    return (cx, ymin - 0.3 * span, 0.62 * span), (cx, cy + 0.05 * span, 0.0)
+    back, ahead = 0.3 * span, cy + 0.05 * span - ymin  # the camera's offset before ymin, the target's after
+    top = max((obstacle_height(o.kind, o.blocks, o.height)[1] for o in scene.obstacles), default=0.0)
+    z = max(0.62 * span, 1.6 * top * (back + ahead) / ahead) if ahead > 0 else 0.62 * span
+    return (cx, ymin - back, z), (cx, cy + 0.05 * span, 0.0)
 
 
 @dataclass
@@ -242,9 +248,11 @@ def build_plan(target: Any, scene: Scene, plan: Plan) -> PlanNodes | None:
     fov_h = math.radians(plan.params.fov_half_angle_deg)
     aspect = 16 / 9
     fov_v = 2 * math.atan(math.tan(fov_h) / aspect)
-    camera = sc.add_camera_frustum("/camera", fov=fov_v, aspect=aspect, scale=1.2 * s, color=CAMERA_COLOUR,
-                                   thickness=3.0, thickness_units="screen")
-    sc.add_icosphere("/camera/dot", radius=0.2 * s, color=CAMERA_COLOUR)
+    # the camera's glyph at human size, but no more than a few percent of a small room
+    span = max(scene.width, scene.height)
+    camera = sc.add_camera_frustum("/camera", fov=fov_v, aspect=aspect, scale=min(1.2 * s, 0.15 * span),
+                                   color=CAMERA_COLOUR, thickness=3.0, thickness_units="screen")
+    sc.add_icosphere("/camera/dot", radius=min(0.2 * s, 0.025 * span), color=CAMERA_COLOUR)
     cone = sc.add_mesh_simple("/cone", np.zeros((3, 3), dtype=np.float32), np.array([[0, 1, 2]], dtype=np.uint32),
                               color=CONE_COLOUR, opacity=0.35, side="double", cast_shadow=False, receive_shadow=False)
     return PlanNodes(guide, camera, cone, plan.params.must_see_width, paths[0], paths[1])
