@@ -110,7 +110,8 @@ class _Trial:
         """Whether the tour plans ok with ``name = value``; None when the budget ran out."""
         if self.expired():
             return None
-        cand = replace(self.params, **{name: float(value)})
+        # only the status matters: the motion smoothing after the search never changes it
+        cand = replace(self.params, smooth_motion=False, **{name: float(value)})
         if name == "l_min" and cand.l0 < cand.l_min:
             cand = replace(cand, l0=cand.l_min)
         try:
