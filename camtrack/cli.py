@@ -19,7 +19,7 @@ from camtrack.defaults import across_tour, scene_defaults, scene_scale
 from camtrack.errors import FieldError
 from camtrack.plan import Plan
 from camtrack.planner import DEFAULT_PLANNER, PLANNERS
-from camtrack.request import PlanRequest
+from camtrack.request import FITTED, PlanRequest
 from camtrack.scene import Scene
 from camtrack.scene.loaders import load_scene
 from camtrack.specs import param_specs
@@ -303,6 +303,7 @@ def cmd_scenes(args: argparse.Namespace) -> int:
             shown = f"{value:.4g}" if isinstance(value, float) else json.dumps(
                 list(value) if isinstance(value, tuple) else value)
             derived = " (derived)" if spec.name in ("dt", "dp") and spec.default is None else ""
+            derived = " (fitted to a tour it cannot follow, unless given)" if spec.name in FITTED else derived
             unit = f" {spec.unit}" if spec.unit and value is not None else ""
             print(f"  {spec.name:20s} {shown}{unit}{derived}")
         return 0

@@ -230,6 +230,8 @@ def test_cli_scenes_defaults_prints_units(capsys):
     line = next(ln for ln in out.splitlines() if ln.split()[0] == "l_max")
     assert line.split()[1:] == ["8", "m"]  # the tour's stated value, in metres
     assert any(ln.split()[0] == "dt" and "(derived)" in ln for ln in out.splitlines())
+    assert {ln.split()[0] for ln in out.splitlines() if "(fitted to a tour it cannot follow" in ln} == \
+        {"l_min", "phi_range_deg"}
     assert main(["scenes", "--defaults", "no-such-scene"]) == 2
 
 
