@@ -229,14 +229,23 @@ def test_a_map_with_unknown_cells_opens_on_what_is_known(browser, server: LiveSe
 
 
 def test_a_small_room_plans_with_its_default_fitted_and_the_page_says_so(browser, server: LiveServer) -> None:
-    """The LSE arena (a 4 x 3 m ROS map) with a tour from corner to corner: the default l_min
-    (1 m) cannot follow it; the page leaves l_min to the service, which fits it, and the
-    page shows the plan ok, the fitted value on its slider and in the status."""
+    """The LSE arena (a 4 x 3 m ROS map) uploaded: the viewer shows it before any plan; a tour
+    from corner to corner: the default l_min (1 m) cannot follow it; the page leaves l_min
+    to the service, which fits it, and the page shows the plan ok, the fitted value on its
+    slider and in the status."""
     page, console = open_page(browser, server)
     ros = Path(__file__).parent / "data" / "ros_maps" / "lse_arena"
     page.set_input_files("#upload", [str(ros / "lse_arena.yaml"), str(ros / "lse_arena.pgm")])
     page.wait_for_function("window.__camtrack.scene && window.__camtrack.scene.bounds[2] === 4", timeout=T)
     page.wait_for_function("window.__camtrack_map.waypoints.length === 0", timeout=T)
+    # before any plan, the viewer shows the uploaded room, not the last plan's scene
+    sid = page.evaluate("window.__camtrack.sceneId")
+    frame = viewer_frame(page)
+    frame.wait_for_function("(() => { const f = window.__viserMutable.nodeRefFromName['/world/floor'];"
+                            " return f && Math.abs(f.position.x - 2) < 1e-6 && Math.abs(f.position.y - 1.5) < 1e-6; })()",
+                            timeout=T)  # the floor is centred on the room (the factory's: 60, 40)
+    state = viewer_state(server, page)
+    assert state["scene_id"] == sid and state["plan_id"] is None, state
     for x, y in [(0.65, 2.34), (3.35, 0.65)]:
         sx, sy = page.evaluate(f"window.__camtrack_map.toScreen({x}, {y})")
         page.mouse.click(sx, sy)

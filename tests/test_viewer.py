@@ -276,3 +276,27 @@ async def _unknown(server: LiveServer, plan_id: str) -> None:
         status = next(x for x in gui_markdown(c) if f"plan `{plan_id}`" in x)
         assert "<img" not in status and "](javascript" not in status and "**b**" not in status
         assert "&lt;img" in status
+
+
+def test_an_upload_from_a_page_shows_its_scene_in_that_sessions_viewer_only(server: LiveServer) -> None:
+    """A page uploads the map it plans on next: its session's viewer shows that scene (no
+    plan) at once; an upload without a session (another service) and a malformed session
+    header change no viewer, and the upload is stored either way."""
+    room = {"name": "upload room", "units": "m", "bounds": [0, 0, 5, 4], "obstacles": []}
+    shown = _post(server, "/api/plans", "sess-up", json={"scene_id": "museum"}).json()
+    assert _post(server, "/api/viewer/show", "sess-up", json={"plan_id": shown["id"]}).status_code == 200
+
+    def state(sess=None):
+        hdr = {"X-Camtrack-Session": sess} if sess else {}
+        return httpx.get(f"{server.base}/api/viewer", headers=hdr, timeout=30).json()["state"]
+
+    latest = state()
+    other = httpx.post(f"{server.base}/api/scenes", json={**room, "name": "api upload"}, timeout=30)
+    bad = httpx.post(f"{server.base}/api/scenes", json={**room, "name": "bad header"}, timeout=30,
+                     headers={"X-Camtrack-Session": "x" * 300})
+    assert other.status_code == 201 and bad.status_code == 201
+    up = _post(server, "/api/scenes", "sess-up", json=room)
+    assert up.status_code == 201
+    wait_for(lambda: state("sess-up")["scene_id"] == up.json()["id"], 30, what="the session's viewer to show the upload")
+    assert state("sess-up")["plan_id"] is None
+    assert state()["scene_id"] == latest["scene_id"] and state()["plan_id"] == latest["plan_id"]

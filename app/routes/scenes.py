@@ -16,6 +16,7 @@ from app.catalog import SCENE_ID_PATTERN, SceneCatalog, bundled_summary, row_sum
 from app.deps import get_catalog, require_api_key
 from app.errors import ServiceFieldError
 from app.limits import scene_limits
+from app.routes.viewer import session_key
 from app.text import check_name, check_scene_text
 from app.schemas import GeoJSONDocument, Message, SceneDocument, SceneList, ScenePublic, SceneUpload
 from camtrack.defaults import scene_defaults
@@ -183,7 +184,22 @@ async def create_scene(request: Request, response: Response, catalog: SceneCatal
 
     out = await run_in_threadpool(parse_and_store)
     response.headers["Location"] = f"/api/scenes/{out['id']}"
+    _show_in_sessions_viewer(request, out["id"])
     return out
+
+
+def _show_in_sessions_viewer(request: Request, scene_id: str) -> None:
+    """A page uploads the scene it plans on next: its session's viewer shows that scene (no
+    plan) rather than the last plan's. Uploads without a (well-formed) session header, as
+    other services send them, change no viewer."""
+    viewer = getattr(request.app.state, "viewer", None)
+    if viewer is None or not request.headers.get("x-camtrack-session"):
+        return
+    try:
+        key = session_key(request)
+    except ServiceFieldError:
+        return
+    viewer.clear(key, scene_id=scene_id)
 
 
 @router.delete("/{scene_id}", status_code=204, dependencies=[Depends(require_api_key)],

@@ -264,16 +264,23 @@ class Viewer:
         self._sync_playback(ch)
         self._publish_state(ch.key, reason)
 
-    def clear(self, key: str) -> Future:
-        """Channel ``key`` shows no plan (its inputs have no plan: the page says why)."""
+    def clear(self, key: str, scene_id: str | None = None) -> Future:
+        """Channel ``key`` shows no plan (its inputs have no plan: the page says why): its
+        scene alone, or the catalogue's scene ``scene_id`` when given (a scene the session's
+        page has just uploaded and plans on next; an unknown id keeps the scene)."""
 
         def run() -> None:
             ch = self.channels.get(key)
             if not self._live():
                 return
+            scene = self.service.catalog.get(scene_id) if scene_id is not None else None
             with ch.clock.lock:
                 old = ch.shown
-                ch.shown = shown = Shown(None, old.scene_id, old.scene_key, None, old.scene, None, "cleared")
+                if scene is not None:
+                    ch.shown = shown = Shown(None, scene_id, f"id:{scene_id}:{scene.sha256}", None, scene, None,
+                                             "cleared")
+                else:
+                    ch.shown = shown = Shown(None, old.scene_id, old.scene_key, None, old.scene, None, "cleared")
                 ch.clock.load(0.0, 0.0, 0, keep_time=False)
             self._draw_views(self._views_of(key), shown, 0.0)
             self._publish_state(key, "cleared")
