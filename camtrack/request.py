@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from dataclasses import replace as dc_replace
@@ -139,17 +140,19 @@ class PlanRequest:
         - otherwise the failure carries a verified suggestion when one is found within its
           budget (over every parameter of :data:`camtrack.suggest.SUGGESTED`).
 
-        Both searches keep to ``deadline``.
+        Both searches share the suggestion's budget (:data:`camtrack.suggest.BUDGET_S`) and keep
+        to ``deadline``.
         """
         plan = self._plan(self.params, deadline, progress, limits)
         if not suggest or plan.status != "infeasible" or plan.failure is None:
             return plan
         stop = Termination.of(deadline)
+        budget_end = time.monotonic() + BUDGET_S  # both searches share the suggestion's budget
         report: dict = {}
         names = SUGGESTED
         fittable = tuple(n for n in FITTED if n not in self.given)
         if fittable:
-            fix = self._fix(stop, report, fittable)
+            fix = self._fix(stop, report, fittable, budget_end)
             if fix is not None:
                 fitted = self._fitted(plan, fix, stop, progress, limits)
                 if fitted is not None:
@@ -157,7 +160,7 @@ class PlanRequest:
             elif report.get("exhausted"):  # no fitted value plans: only the others may help
                 names = tuple(n for n in SUGGESTED if n not in fittable)
             report = {}
-        fix = self._fix(stop, report, names)
+        fix = self._fix(stop, report, names, budget_end)
         if fix is None:
             if report.get("exhausted"):  # every candidate planned and failed
                 note = f"{plan.failure.message}; {tried(self.params, self.scene.units)}"
@@ -172,9 +175,10 @@ class PlanRequest:
         return plan_tour(self.scene, waypoints=self.waypoints, weights=self.weights, params=params,
                          planner=self.planner, start=self.start, deadline=deadline, progress=progress, limits=limits)
 
-    def _fix(self, stop: Termination, report: dict, names: tuple[str, ...]) -> dict | None:
+    def _fix(self, stop: Termination, report: dict, names: tuple[str, ...], budget_end: float) -> dict | None:
         return suggest_fix(self.scene, waypoints=self.waypoints, weights=self.weights, params=self.params,
-                           planner=self.planner, start=self.start, termination=stop, report=report, names=names)
+                           planner=self.planner, start=self.start, termination=stop, report=report, names=names,
+                           budget_s=max(0.0, budget_end - time.monotonic()))
 
     def _fitted(self, failed: Plan, fix: dict, stop: Termination, progress: Callable[[float], None] | None,
                 limits: SizeLimits | None) -> Plan | None:

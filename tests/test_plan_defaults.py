@@ -139,6 +139,26 @@ def test_a_value_the_request_states_is_never_fitted():
     assert camtrack.plan_tour(sc, params=replace(only_lmin.params, phi_range_deg=360.0)).status == "infeasible"
 
 
+def test_the_fitting_and_the_suggestion_share_one_budget(monkeypatch):
+    import camtrack.request as request_module
+
+    calls = []
+    real = request_module.suggest_fix
+
+    def recorded(*a, **kw):
+        t0 = time.monotonic()
+        out = real(*a, **kw)
+        calls.append((kw["names"], kw["budget_s"], time.monotonic() - t0))
+        return out
+
+    monkeypatch.setattr(request_module, "suggest_fix", recorded)
+    plan = _req(ROOM, params={"l_min": 1.0}).run()  # the direction range is fitted first, in vain
+    assert plan.status == "infeasible" and plan.failure.suggestion["param"] == "l_min"
+    (first, b1, spent), (second, b2, _) = calls
+    assert first == ("phi_range_deg",) and "phi_range_deg" not in second and "l_min" in second
+    assert b1 <= request_module.BUDGET_S and b2 <= b1 - spent + 1e-3
+
+
 def test_cli_and_api_say_what_was_fitted(tmp_path, capsys, client):
     rc = main(["plan", _write(tmp_path, ROOM), "--out", str(tmp_path / "p.json")])
     err = capsys.readouterr().err

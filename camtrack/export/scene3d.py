@@ -148,10 +148,10 @@ def scene_scale(scene: Scene) -> float:
 
 
 def overview_camera(scene: Scene) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    """``(position, look_at)`` of a camera that sees the whole scene from above its front edge,
-    high enough that its line of sight to the scene's middle passes over the tallest obstacle
-    at the front edge, 1.6 times as high (a 4 x 3 m room's 2.5 m walls hid it at 0.62
-    times the span)."""
+    """``(position, look_at)`` of a camera that sees the whole scene from above its front edge:
+    at 0.62 times the span, or higher where its line of sight to the scene's middle would pass
+    the front edge below 1.6 times the tallest obstacle (the 2.5 m walls of a 4 x 3 m room
+    hid the room from 0.62 times its span)."""
     xmin, ymin, xmax, ymax = scene.bounds
     cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
     span = max(xmax - xmin, ymax - ymin)
