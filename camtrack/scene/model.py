@@ -292,6 +292,7 @@ class Scene:
         GEOS prepared geometries must not be queried from two threads at once (it
         crashes), so each thread gets its own prepared copy of the one shared union.
         """
+        which = self._same_kind(which, obstacles)
         local = self.__dict__.setdefault("_local", threading.local())
         cache = getattr(local, "geoms", None)
         if cache is None:
@@ -306,6 +307,11 @@ class Scene:
             shapely.prepare(g)
             cache[which] = g
         return g
+
+    def _same_kind(self, kind: str, obstacles: tuple[Obstacle, ...]) -> str:
+        """``"any"`` when the ``kind`` obstacles are all the obstacles (a kind's are a subset,
+        in order), so that one union and one edge grid serve the kinds that are the same."""
+        return "any" if len(obstacles) == len(self.obstacles) else kind
 
     @cached_property
     def _unions(self) -> dict[str, shapely.Geometry]:
@@ -336,11 +342,12 @@ class Scene:
         build it twice, one result is kept)."""
         if kind not in _KINDS:
             raise ValueError(f"unknown obstacle kind {kind!r}; use one of {', '.join(_KINDS)}")
+        obstacles = {"motion": self.motion_obstacles, "view": self.view_obstacles, "any": self.obstacles}[kind]
+        kind = self._same_kind(kind, obstacles)
         grid = self._edge_grids.get(kind)
         if grid is None:
             from camtrack.kernels.edges import EdgeGrid as Grid  # the kernels load only once something plans
 
-            obstacles = {"motion": self.motion_obstacles, "view": self.view_obstacles, "any": self.obstacles}[kind]
             geometry = self._prepared(kind, obstacles) if obstacles else None
             grid = self._edge_grids.setdefault(kind, Grid.build(geometry, self.bounds))
         return grid
