@@ -57,15 +57,16 @@ def main(n_changes: int = 10) -> dict:
                     page.wait_for_function(f"window.__camtrack.marks.viewerShown['{d['id']}'] !== undefined",
                                            timeout=T)
                     shown = page.evaluate(f"window.__camtrack.marks.viewerShown['{d['id']}']")
-                    plan = page.evaluate("window.__camtrack.plan.stats")
+                    plan = page.evaluate("window.__camtrack.plan")
                     rows.append({"page_ms": d["latency"], "viewer_ms": shown - (d["at"] - d["latency"]),
-                                 "planning_ms": plan["planning_ms"]})
+                                 "planning_ms": plan["stats"]["planning_ms"], "planner": plan["planner"]})
                 browser.close()
         finally:
             srv.stop()
     rows = rows[1:]
     result = {
-        "case": "paper-fig4 (515 steps), distance-weight slider, bfp",
+        "case": "paper-fig4 (515 steps), distance-weight slider",
+        "planner": rows[-1]["planner"] if rows else None,
         "n": len(rows),
         "page_ms_median": round(statistics.median(r["page_ms"] for r in rows), 1),
         "viewer_ms_median": round(statistics.median(r["viewer_ms"] for r in rows), 1),
