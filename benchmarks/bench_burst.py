@@ -1,7 +1,9 @@
 """Burst and cancellation benchmark on a real uvicorn (``python -m app``, 2 planning workers).
 
-- **Burst**: ``--clients`` (30) clients post a plan of ~0.3 s each (paper-fig4, the optimal
-  planner) at the same instant, ``--rounds`` times. Reported: how many were served (201),
+- **Burst**: ``--clients`` (30) clients post a plan each at the same instant, ``--rounds``
+  times: paper-fig4 with the optimal planner, every request with a camera radius of its own
+  (``first_plan`` of tests/test_serving_queue.py), so that each does a tour's first plan's
+  work (identical requests would share their tables and verdicts: ~40 ms each). Reported: how many were served (201),
   latency p50 / p95 / max, the deepest queue ``/api/health`` showed, and ``/api/health``'s
   own latency while it lasted (polled every 20 ms from a process of its own). Targets: all
   served, health under 100 ms.
@@ -34,7 +36,7 @@ import httpx
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 from _servers import Server  # noqa: E402
-from test_serving_queue import SLOW, _send_and_hold  # noqa: E402
+from test_serving_queue import SLOW, _send_and_hold, first_plan  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results" / "burst.json"
 BURST = {"scene_id": "paper-fig4", "planner": "optimal"}
@@ -88,14 +90,14 @@ class ProcessHealthWatch:
         self.failures = [1] * got["failures"]
 
 
-def burst(base: str, clients: int, tmp: Path) -> dict:
+def burst(base: str, clients: int, tmp: Path, first: int = 0) -> dict:
     barrier = threading.Barrier(clients)
 
-    def post(_: int) -> tuple[int, float, float]:
+    def post(i: int) -> tuple[int, float, float]:
         with httpx.Client(timeout=120) as c:
             barrier.wait(60)
             t0 = time.perf_counter()
-            r = c.post(f"{base}/api/plans", json=BURST)
+            r = c.post(f"{base}/api/plans", json=first_plan(first + i))
             took = time.perf_counter() - t0
             return r.status_code, took, r.json()["stats"]["planning_ms"] if r.status_code == 201 else float("nan")
 
@@ -142,10 +144,11 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="camtrack-burst-") as tmp:
         with Server(Path(tmp) / "data", env={"CAMTRACK_LOG_LEVEL": "info"}) as server:
             httpx.post(f"{server.base}/api/plans", json=BURST, timeout=60).raise_for_status()  # the scene prepared
-            rounds = [burst(server.base, args.clients, Path(tmp)) for _ in range(args.rounds)]
+            rounds = [burst(server.base, args.clients, Path(tmp), r * args.clients) for r in range(args.rounds)]
             cancel = cancels(server, args.cancels)
     report = {"benchmark": "burst", "python": platform.python_version(), "cpus": os.cpu_count(),
-              "request": BURST, "workers": 2, "targets": {"served": "all", "health_max_ms": 100},
+              "request": {**BURST, "params": "camera_radius 0.5 (1 + i / 1000), i = 1, 2, ...: each its own"},
+              "workers": 2, "targets": {"served": "all", "health_max_ms": 100},
               "rounds": rounds, "cancellation": cancel}
     for r in rounds:
         la, h = r["latency_ms"], r["health_ms"]

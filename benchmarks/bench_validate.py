@@ -24,6 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import camtrack  # noqa: E402
 from camtrack import Params, Weights  # noqa: E402
+from camtrack.defaults import scene_defaults  # noqa: E402
 from camtrack.validate import interval_violations, validate_plan  # noqa: E402
 
 
@@ -37,10 +38,10 @@ def stricter(p: Params) -> Params:
 def cases() -> list[tuple[str, camtrack.Scene, camtrack.Plan, Params, int]]:
     """(name, scene, plan, limits, steps to check) of the two benchmark cases."""
     fig4 = camtrack.bundled_scene("paper-fig4")
-    limits = Params.from_dict(fig4.tour.params or {})
+    limits = scene_defaults(fig4)
     plan4 = camtrack.plan_tour(fig4, weights=Weights(), params=stricter(limits))
     west = camtrack.bundled_scene("westport")
-    wlimits = Params.from_dict(west.tour.params)
+    wlimits = scene_defaults(west)
     w = west.tour.waypoints.tolist()
     loop = w + w[::-1][1:]
     tour = loop + loop[1:] * 8

@@ -1,7 +1,8 @@
 """Admission and cancellation on a real uvicorn (``python -m app``), with concurrent clients.
 
-- A burst of 30 plans of ~0.3 s each (paper-fig4 with the optimal planner) on 2 workers is
-  queued, not refused: every one is answered 201, the queue depth shows in ``/api/health``
+- A burst of 30 plans on 2 workers, each a tour's first plan (paper-fig4 with the optimal
+  planner and a camera radius of its own, so that no plan reuses another's tables or
+  verdicts: ~0.1-0.3 s each on these cores), is queued, not refused: every one is answered 201, the queue depth shows in ``/api/health``
   and ``/metrics`` meanwhile, and health keeps answering (the tight figures -- health under
   100 ms, the burst's p50 / p95 -- are ``make bench``'s: benchmarks/bench_burst.py).
 - A client that disconnects mid-plan cancels it: the worker is free again soon after, the
@@ -23,7 +24,15 @@ import pytest
 
 from _servers import Server
 
-BURST = {"scene_id": "paper-fig4", "planner": "optimal"}  # ~0.23 s in process
+BURST = {"scene_id": "paper-fig4", "planner": "optimal"}
+
+
+def first_plan(i: int) -> dict:
+    """The burst's ``i``-th request: :data:`BURST` with a camera radius of its own (the scene's
+    0.5 times 1 + (i + 1) / 1000), a legality no other request shares: a whole first plan's work."""
+    return {**BURST, "params": {"camera_radius": 0.5 * (1 + (i + 1) / 1000)}}
+
+
 SLOW = {"scene_id": "paper-fig4", "planner": "optimal", "params": {"dphi_deg": 0.6}}  # ~4 s in process
 
 pytestmark = [pytest.mark.timeout(240)]
@@ -81,11 +90,11 @@ def test_a_burst_of_30_plans_is_queued_and_all_served(tmp_path):
         httpx.post(f"{server.base}/api/plans", json=BURST, timeout=60).raise_for_status()  # warm the scene
         barrier = threading.Barrier(30)
 
-        def post(_: int) -> tuple[int, float]:
+        def post(i: int) -> tuple[int, float]:
             with httpx.Client(timeout=60) as c:
                 barrier.wait(30)
                 t0 = time.perf_counter()
-                r = c.post(f"{server.base}/api/plans", json=BURST)
+                r = c.post(f"{server.base}/api/plans", json=first_plan(i))
                 return r.status_code, time.perf_counter() - t0
 
         with HealthWatch(server.base) as health, cf.ThreadPoolExecutor(30) as ex:
