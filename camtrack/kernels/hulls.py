@@ -53,12 +53,15 @@ def _edge_distance(ax, ay, bx, by, xy, a, b):
 def _nearest_edge(xy, a, b, r, stop, g):
     """The least distance from the hull ``xy[a:b]`` to the edges of ``g`` whose boxes meet the
     hull's box grown by ``r`` (inf if none): every edge within ``r`` of the hull is among
-    them. The scan ends at the first distance at most ``stop``."""
-    x0, y0, x1, y1 = xy[a, 0], xy[a, 1], xy[a, 0], xy[a, 1]
+    them. The scan ends at the first distance at most ``stop``. An edge whose box is farther
+    from the hull's box than the least distance found so far (by a relative 1e-9, far above
+    rounding) is not measured: the boxes' distance is at most the edge's from the hull, so
+    the least distance comes out the same."""
+    hx0, hy0, hx1, hy1 = xy[a, 0], xy[a, 1], xy[a, 0], xy[a, 1]
     for i in range(a, b):
-        x0, y0 = min(x0, xy[i, 0]), min(y0, xy[i, 1])
-        x1, y1 = max(x1, xy[i, 0]), max(y1, xy[i, 1])
-    x0, y0, x1, y1 = x0 - r, y0 - r, x1 + r, y1 + r
+        hx0, hy0 = min(hx0, xy[i, 0]), min(hy0, xy[i, 1])
+        hx1, hy1 = max(hx1, xy[i, 0]), max(hy1, xy[i, 1])
+    x0, y0, x1, y1 = hx0 - r, hy0 - r, hx1 + r, hy1 + r
     ixa = max(0, int((x0 - g.x0) // g.cell))
     ixb = min(g.nx - 1, int((x1 - g.x0) // g.cell))
     iya = max(0, int((y0 - g.y0) // g.cell))
@@ -70,6 +73,10 @@ def _nearest_edge(xy, a, b, r, stop, g):
             for k in range(g.start[c], g.start[c + 1]):
                 e = g.items[k]
                 if g.bbox[e, 0] > x1 or g.bbox[e, 2] < x0 or g.bbox[e, 1] > y1 or g.bbox[e, 3] < y0:
+                    continue
+                bx = max(0.0, g.bbox[e, 0] - hx1, hx0 - g.bbox[e, 2])
+                by = max(0.0, g.bbox[e, 1] - hy1, hy0 - g.bbox[e, 3])
+                if bx * bx + by * by > d * d * (1.0 + 1e-9):  # far beyond rounding: it cannot be nearer
                     continue
                 d = min(d, _edge_distance(g.edges[e, 0], g.edges[e, 1], g.edges[e, 2], g.edges[e, 3], xy, a, b))
                 if d <= stop:
