@@ -29,8 +29,12 @@ $(RUN_STAMP): pyproject.toml
 install-run: $(RUN_STAMP)
 
 # the planning kernels compiled ahead of time for this machine (numba's pycc, ~30 s), when the
-# sources, numba, Python or the CPU changed; if it fails, they run under numba's JIT
+# sources, numba, Python or the CPU changed; if it fails, they run under numba's JIT. And the
+# sources' bytecode, written here because Python does not write it itself under
+# PYTHONDONTWRITEBYTECODE (set on these machines and in many containers): without it every
+# `camtrack` command compiles camtrack's modules again (~0.25 s of each CLI run)
 kernels:
+	-@$(BIN)/python -m compileall -q camtrack app
 	-@$(BIN)/python -m camtrack.build_kernels --if-stale
 
 run: install-run kernels

@@ -1,7 +1,8 @@
 """``make bench``: the CLI's wall time, process start included, against a minimal pure-Python BFP.
 
 Runs each command ``--repeats`` times (after one warm-up run, so that files are in the page
-cache and numba's JIT cache is on disk, as after ``make``) and reports the median and range
+cache and numba's JIT cache is on disk, as after ``make``; ``make`` also writes camtrack's
+bytecode, which Python itself does not under ``PYTHONDONTWRITEBYTECODE``) and reports the median and range
 of the wall time: ``python -c pass`` (the interpreter), ``python -c "import numpy,
 shapely"`` (the floor of any process that plans with camtrack's geometry), the reference
 (``reference_bfp.py``: a few dozen lines of standard-library BFP on the same scene and
