@@ -205,8 +205,9 @@ def plan_tour(
         paper's). To change a few fields, use :func:`camtrack.defaults.effective_params`.
     planner : {"beam", "bfp", "optimal"}
         ``optimal`` (default): the exact optimum over the grid; ``beam``: the same
-        programme in a band of directions, faster on long tours; ``bfp``: the paper's
-        best-first planner.
+        programme in a band of directions (at or above the optimum's cost, and no
+        faster in this version); ``bfp``: the paper's best-first planner (the fastest,
+        far from the optimum under some weightings).
     start : (phi, l), optional
         The camera's initial relative configuration (radians, units).
     deadline : float or Termination, optional

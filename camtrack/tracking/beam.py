@@ -1,5 +1,7 @@
 """The banded tracking planner: the optimal planner's dynamic programme inside a band
-(``planner: "beam"``), faster than the full programme on long tours.
+(``planner: "beam"``). It tabulates only its band; it was faster than the full programme on
+long tours until the full programme's tables and DP got faster, and is no faster now
+(``make bench``: 7,813 steps in 1.19 s against 1.16 s).
 
 BFP (:mod:`camtrack.tracking.bfp`, the paper's planner) is fast but greedy: under the
 direction weight it can drift to one side of a moving shadow and stay there (on paper-fig3
