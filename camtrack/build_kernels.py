@@ -1,8 +1,10 @@
 """Compile the kernels ahead of time: ``python -m camtrack.build_kernels``.
 
 Plans small tours with every planner under numba's JIT, then compiles every signature the
-JIT compiled (a kernel called from Python or from another kernel, with those argument types) with numba's
-``pycc`` into one extension module beside the sources, for this machine's CPU, with each
+JIT compiled or loaded from its disk cache (every kernel called from Python, with those
+argument types; with a cold cache also the kernels called only from other kernels, which
+are compiled into their callers either way) with numba's ``pycc`` into one extension module
+beside the sources, for this machine's CPU, with each
 kernel's ``njit`` options (``nogil`` releases the GIL, ``error_model``), and writes the
 manifest :mod:`camtrack.kernels.backend` checks before using it. Signatures pycc cannot
 export (BFP's typed-list heap) stay with the JIT. Written to a temporary directory and
@@ -128,7 +130,7 @@ def build(verbose: bool = True) -> dict:
     backend.use_jit()
     exercise()
     entries, exports, skipped = [], {}, []
-    for k in backend.kernels():  # every signature compiled, called from Python or from a kernel
+    for k in backend.kernels():  # every signature compiled or loaded from the cache
         for j, sig in enumerate(k.dispatcher.nopython_signatures):
             spec = [type_spec(a) for a in sig.args]
             if None in spec or type_spec(sig.return_type) is None:

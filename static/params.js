@@ -96,7 +96,8 @@ export class ParamPanel {
     const auto = optional ? h("input", { type: "checkbox", id: `a-${s.name}`, title: "automatic (derived)", "aria-label": `${label(s.name)} automatic` }) : null;
     const range = s.kind === "integer" ? null : h("input", { type: "range", id, min: s.minimum, max: s.maximum, step: s.step ?? "any", title: s.description });
     const box = h("input", { type: "number", id: range ? `n-${s.name}` : id, step: "any", min: s.minimum ?? undefined,
-      title: s.description, "aria-label": `${label(s.name)}${s.unit ? " (" + s.unit + ")" : ""}`, class: "box" });
+      title: s.description, "aria-label": `${label(s.name)}${s.unit ? " (" + s.unit + ")" : ""}`, class: "box",
+      placeholder: optional ? "auto" : undefined });
     if (range) {
       range.dataset.key = s.name;
       range.addEventListener("input", () => { this._set(s.name, Number(range.value), false); });
@@ -106,7 +107,7 @@ export class ParamPanel {
     box.addEventListener("change", () => { if (box.value !== "" && Number.isFinite(Number(box.value))) this._set(s.name, Number(box.value), true, box); else this._show(s.name); });
     if (auto) {
       auto.addEventListener("change", () => this._set(s.name, auto.checked ? null : (this.defaults[s.name] ?? s.minimum ?? 0), true));
-      wrap.append(h("label", { class: "auto", title: "automatic" }, auto, "auto"));
+      wrap.append(h("label", { class: "auto", title: "automatic (derived): the box then says auto" }, auto));
     }
     if (range) wrap.append(range);
     wrap.append(box);
