@@ -302,8 +302,8 @@ def cmd_scenes(args: argparse.Namespace) -> int:
             value = getattr(resolved, spec.name)
             shown = f"{value:.4g}" if isinstance(value, float) else json.dumps(
                 list(value) if isinstance(value, tuple) else value)
-            derived = " (derived)" if spec.name in ("dt", "dp") and spec.default is None else ""
-            derived = " (fitted to a tour it cannot follow, unless given)" if spec.name in FITTED else derived
+            derived = (" (fitted to a tour it cannot follow, unless given)" if spec.name in FITTED
+                       else " (derived)" if spec.name in ("dt", "dp") and spec.default is None else "")
             unit = f" {spec.unit}" if spec.unit and value is not None else ""
             print(f"  {spec.name:20s} {shown}{unit}{derived}")
         return 0

@@ -44,6 +44,7 @@ from app.viewer.replanner import Replanner, ReplanJob, replan_time
 from app.viewer.text import plain
 from camtrack.export.pose import pose_at
 from camtrack.export.scene3d import CAMERA_COLOUR
+from camtrack.scene import Scene
 
 __all__ = ["Shown", "Viewer"]
 
@@ -56,7 +57,12 @@ def _scene_key(stored: StoredPlan) -> str:
     assert stored.scene is not None
     if stored.row.scene_doc is not None:
         return "inline:" + stored.scene.sha256
-    return f"id:{stored.scene_id}:{stored.scene.sha256}"
+    return _catalog_key(stored.scene_id, stored.scene)
+
+
+def _catalog_key(scene_id: str, scene: Scene) -> str:
+    """The drawn-scene key of the catalogue's scene ``scene_id``."""
+    return f"id:{scene_id}:{scene.sha256}"
 
 
 class Viewer:
@@ -276,11 +282,9 @@ class Viewer:
             scene = self.service.catalog.get(scene_id) if scene_id is not None else None
             with ch.clock.lock:
                 old = ch.shown
-                if scene is not None:
-                    ch.shown = shown = Shown(None, scene_id, f"id:{scene_id}:{scene.sha256}", None, scene, None,
-                                             "cleared")
-                else:
-                    ch.shown = shown = Shown(None, old.scene_id, old.scene_key, None, old.scene, None, "cleared")
+                sid, skey, drawn = ((scene_id, _catalog_key(scene_id, scene), scene) if scene is not None
+                                    else (old.scene_id, old.scene_key, old.scene))
+                ch.shown = shown = Shown(None, sid, skey, None, drawn, None, "cleared")
                 ch.clock.load(0.0, 0.0, 0, keep_time=False)
             self._draw_views(self._views_of(key), shown, 0.0)
             self._publish_state(key, "cleared")
@@ -302,7 +306,7 @@ class Viewer:
             ch = self.channels.get(key)
             with ch.clock.lock:
                 if ch.shown.plan is None:
-                    ch.shown = Shown(None, scene_id, f"id:{scene_id}:{scene.sha256}", None, scene)
+                    ch.shown = Shown(None, scene_id, _catalog_key(scene_id, scene), None, scene)
 
     def follow(self, key: str, target: str | None) -> dict:
         """Channel ``key`` watches ``target`` (``"api"``, ``"latest"``, another session's

@@ -286,13 +286,26 @@ class Scene:
     def view_obstacles(self) -> tuple[Obstacle, ...]:
         return tuple(o for o in self.obstacles if o.blocks_view)
 
-    def _prepared(self, which: str, obstacles: tuple[Obstacle, ...]) -> shapely.Geometry:
-        """A union of ``obstacles``, prepared, private to the calling thread.
+    def obstacles_of(self, kind: str) -> tuple[Obstacle, ...]:
+        """The ``kind`` obstacles: ``"motion"``, ``"view"`` or ``"any"`` (all of them)."""
+        if kind not in _KINDS:
+            raise ValueError(f"unknown obstacle kind {kind!r}; use one of {', '.join(_KINDS)}")
+        return self.obstacles if kind == "any" else self.motion_obstacles if kind == "motion" else self.view_obstacles
+
+    def shared_kind(self, kind: str) -> str:
+        """``"any"`` when the ``kind`` obstacles are all the obstacles (a kind's are a subset,
+        in order), else ``kind``: what is built from one set of obstacles (its union, edge
+        grid, triangle index, clearance raster) is kept under this name, so that kinds that
+        are the same share it."""
+        return "any" if len(self.obstacles_of(kind)) == len(self.obstacles) else kind
+
+    def _prepared(self, kind: str) -> shapely.Geometry:
+        """A union of the ``kind`` obstacles, prepared, private to the calling thread.
 
         GEOS prepared geometries must not be queried from two threads at once (it
         crashes), so each thread gets its own prepared copy of the one shared union.
         """
-        which = self._same_kind(which, obstacles)
+        which = self.shared_kind(kind)
         local = self.__dict__.setdefault("_local", threading.local())
         cache = getattr(local, "geoms", None)
         if cache is None:
@@ -301,17 +314,12 @@ class Scene:
         if g is None:
             base = self._unions.get(which)
             if base is None:
-                base = shapely.union_all([o.geometry for o in obstacles])
+                base = shapely.union_all([o.geometry for o in self.obstacles_of(kind)])
                 self._unions[which] = base
             g = shapely.from_wkb(shapely.to_wkb(base))
             shapely.prepare(g)
             cache[which] = g
         return g
-
-    def _same_kind(self, kind: str, obstacles: tuple[Obstacle, ...]) -> str:
-        """``"any"`` when the ``kind`` obstacles are all the obstacles (a kind's are a subset,
-        in order), so that one union and one edge grid serve the kinds that are the same."""
-        return "any" if len(obstacles) == len(self.obstacles) else kind
 
     @cached_property
     def _unions(self) -> dict[str, shapely.Geometry]:
@@ -320,17 +328,17 @@ class Scene:
     @property
     def motion_geometry(self) -> shapely.Geometry:
         """Union of motion-blocking obstacles, prepared (per thread) for repeated queries."""
-        return self._prepared("motion", self.motion_obstacles)
+        return self._prepared("motion")
 
     @property
     def view_geometry(self) -> shapely.Geometry:
         """Union of view-blocking obstacles, prepared (per thread) for repeated queries."""
-        return self._prepared("view", self.view_obstacles)
+        return self._prepared("view")
 
     @property
     def any_geometry(self) -> shapely.Geometry:
         """Union of all obstacles, prepared (per thread)."""
-        return self._prepared("any", self.obstacles)
+        return self._prepared("any")
 
     @cached_property
     def _edge_grids(self) -> dict[str, Any]:
@@ -340,16 +348,13 @@ class Scene:
         """The edges of the ``kind`` obstacles ("motion", "view" or "any"), bucketed for the
         compiled legality kernels; built once per scene (thread-safe: racing threads may
         build it twice, one result is kept)."""
-        if kind not in _KINDS:
-            raise ValueError(f"unknown obstacle kind {kind!r}; use one of {', '.join(_KINDS)}")
-        obstacles = {"motion": self.motion_obstacles, "view": self.view_obstacles, "any": self.obstacles}[kind]
-        kind = self._same_kind(kind, obstacles)
-        grid = self._edge_grids.get(kind)
+        which = self.shared_kind(kind)
+        grid = self._edge_grids.get(which)
         if grid is None:
             from camtrack.kernels.edges import EdgeGrid as Grid  # the kernels load only once something plans
 
-            geometry = self._prepared(kind, obstacles) if obstacles else None
-            grid = self._edge_grids.setdefault(kind, Grid.build(geometry, self.bounds))
+            geometry = self._prepared(kind) if self.obstacles_of(kind) else None
+            grid = self._edge_grids.setdefault(which, Grid.build(geometry, self.bounds))
         return grid
 
     # ------------------------------------------------------------------ documents

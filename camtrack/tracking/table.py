@@ -187,12 +187,10 @@ def clearance_raster(scene: Scene, kind: str, cell: float, cap: float) -> Cleara
 
     Returns None when the scene has no obstacle of that kind.
     """
-    obstacles = scene.motion_obstacles if kind == "motion" else scene.view_obstacles
-    if not obstacles:
+    if not scene.obstacles_of(kind):
         return None
-    # Scenes whose obstacles all block both share one raster.
-    same = len(scene.motion_obstacles) == len(scene.view_obstacles) == len(scene.obstacles)
-    key = (scene.sha256, "both" if same else kind, round(cell, 12), round(cap, 12), tuple(scene.bounds))
+    # kinds with the same obstacles share one raster
+    key = (scene.sha256, scene.shared_kind(kind), round(cell, 12), round(cap, 12), tuple(scene.bounds))
     geom = scene.motion_geometry if kind == "motion" else scene.view_geometry
     return RASTERS.get(key, lambda: _build_raster(geom, scene.bounds, cell, cap))
 

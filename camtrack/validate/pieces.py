@@ -154,13 +154,12 @@ _LOCK = threading.Lock()
 def pieces(scene: Scene, kind: str) -> Pieces:
     """The index of the scene's ``kind`` obstacles ("motion" or "view"), built once (one
     index for both kinds when every obstacle blocks both)."""
-    obstacles = scene.motion_obstacles if kind == "motion" else scene.view_obstacles
-    key = tuple(map(id, obstacles))  # the scene keeps them alive
+    key = scene.shared_kind(kind)
     with _LOCK:
         per_scene = _CACHE.setdefault(scene, {})
         found = per_scene.get(key)
     if found is None:
-        found = Pieces(obstacles)
+        found = Pieces(scene.obstacles_of(kind))
         with _LOCK:
             found = per_scene.setdefault(key, found)
     return found
