@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 DATA = Path(__file__).parent / "data"
@@ -175,3 +176,27 @@ def test_a_guide_too_big_for_the_bounds_stands_nowhere(client, radius):
     else:
         assert r.status_code == 422 and "guide_radius" in r.text
         assert area.status_code == 422 and "guide_radius" in area.text
+
+
+def test_a_snapped_waypoint_is_one_the_planner_accepts(client):
+    """The page snaps a waypoint dropped too near an obstacle to the nearest standable spot;
+    that spot must pass the planner's own check (the TurtleBot3 map's pillars, seen as a
+    user: a snapped waypoint 0.299 from a pillar was refused for a guide radius of 0.3, the
+    grown pillars' arcs being chords inside the true distance)."""
+    from camtrack.scene import Scene
+    from camtrack.scene.waypoints import check_waypoints
+
+    doc = {"name": "Pillars", "bounds": [0, 0, 10, 10], "units": "m",
+           "obstacles": [{"id": "pillar", "polygon": [[4, 4], [5, 4], [5, 5], [4, 5]]},
+                         {"id": "post", "polygon": [[7, 2], [7.3, 2.1], [7.2, 2.4]]}]}
+    sid = client.post("/api/scenes", json=doc).json()["id"]
+    scene = Scene.from_dict(doc)
+    ang = np.linspace(0, 2 * np.pi, 97)
+    near = np.concatenate([np.column_stack([5 + 0.1 * np.cos(ang), 5 + 0.1 * np.sin(ang)]),
+                           np.column_stack([7.2 + 0.15 * np.cos(ang), 2.2 + 0.15 * np.sin(ang)])])
+    for radius in (0.3, 1.0):
+        r = client.post(f"/api/scenes/{sid}/snap", json={"points": near.tolist(), "guide_radius": radius})
+        assert r.status_code == 200
+        got = np.array(r.json()["points"], dtype=float)
+        assert np.all(np.hypot(*(got - near).T) > 0)  # every one was moved
+        check_waypoints(scene, got, radius=radius)  # and every one is accepted

@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import asdict
 from typing import Annotated
 
@@ -32,6 +33,9 @@ from camtrack.params import Weights
 from camtrack.scene import Scene
 
 __all__ = ["forbidden_area", "router", "snap_points"]
+
+#: Segments per quarter circle of the grown obstacles' polygonal arcs.
+QUAD_SEGS = 8
 
 router = APIRouter(prefix="/api/scenes", tags=["scenes"])
 
@@ -66,7 +70,10 @@ def _areas(scene: Scene, radius: float) -> tuple[shapely.Geometry, shapely.Geome
     inner = box.buffer(-radius, join_style="mitre") if radius > 0 else box
     grown = shapely.union_all([o.geometry for o in scene.obstacles]) if scene.obstacles else shapely.Polygon()
     if radius > 0 and not grown.is_empty:
-        grown = grown.buffer(radius, quad_segs=8)
+        # the buffer's arcs are chords, up to r (1 - cos(pi / 32)) inside the true grown region
+        # at 8 segments a quarter: grown by r / cos(pi / 32), every chord lies outside it, so
+        # every point it allows is at least r from the obstacles (what check_waypoints asks)
+        grown = grown.buffer(radius / math.cos(math.pi / (4 * QUAD_SEGS)), quad_segs=QUAD_SEGS)
     forbidden = shapely.difference(box, inner).union(grown).intersection(box)
     allowed = shapely.difference(inner, grown)
     return forbidden, allowed
